@@ -1,0 +1,40 @@
+# pad-mini: the two commands (see README). Everything installs into .venv from environment.txt.
+PY      := .venv/bin/python
+STAMP   := .venv/.installed
+NOTEBOOKS := $(sort $(wildcard notebooks/*.ipynb))
+
+.PHONY: tutorial test lab bootstrap figures clean
+
+bootstrap: $(STAMP)
+
+$(STAMP): environment.txt pyproject.toml
+	test -x $(PY) || python3 -m venv .venv
+	$(PY) -m pip install --upgrade pip
+	$(PY) -m pip install -r environment.txt
+	$(PY) -m pip install --no-deps -e .
+	touch $(STAMP)
+
+# Execute every notebook in order, headless, into build/ (.ipynb with outputs + .html).
+tutorial: $(STAMP)
+	mkdir -p build
+	@for nb in $(NOTEBOOKS); do \
+	  echo "== $$nb"; \
+	  $(PY) -m jupyter nbconvert --to notebook --execute --ExecutePreprocessor.timeout=-1 \
+	    --output-dir build "$$nb" || exit 1; \
+	  $(PY) -m jupyter nbconvert --to html --output-dir build "build/$$(basename $$nb)" || exit 1; \
+	done
+
+# Unit and pipeline tests, then every notebook in fast mode (pytest exits 5 when it collects nothing).
+test: $(STAMP)
+	PAD_MINI_FAST=1 $(PY) -m pytest tests/
+	PAD_MINI_FAST=1 $(PY) -m pytest --nbmake --nbmake-timeout=1200 notebooks/; rc=$$?; [ $$rc -eq 0 ] || [ $$rc -eq 5 ]
+
+lab: $(STAMP)
+	$(PY) -m jupyter lab notebooks/
+
+# The README's figures (data/figures/*.png) from the shipped results and logs.
+figures: $(STAMP)
+	$(PY) -m pad_mini.figures
+
+clean:
+	rm -rf build

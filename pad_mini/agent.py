@@ -1,0 +1,112 @@
+"""The agent a user copies into coursework: plan, execute N transitions, replan (Sec. 4.4).
+
+    agent = Agent.from_checkpoint("data/checkpoints/pad_cpu_cube-single-play.pt")
+    obs, info = env.reset(options=dict(task_id=1))
+    agent.reset(info["goal"])
+    action = agent.act(obs)          # (5,) in [-1, 1]
+
+``BatchAgent`` does the same for several environments with one planning call.
+"""
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import replace
+
+import numpy as np
+import torch
+
+from .checkpoint import load_models
+from .planner import Plan, Planner
+
+
+class BatchAgent:
+    """Closed-loop control of ``E`` environments side by side, one batched plan per step."""
+
+    def __init__(self, planner: Planner, stride: int, max_past: int):
+        self.planner, self.stride, self.max_past = planner, stride, max_past
+        self.history_len = (max_past - 1) * stride + 1  # raw observations the strided past needs
+        self.last_plan: Plan | None = None
+        self.plan_calls, self.plan_time_s = 0, 0.0
+        self.reset(np.zeros((0, planner.model.cfg.obs_dim)))
+
+    def reset(self, goals: np.ndarray) -> None:
+        """Start new episodes with goals (E, S) (``info['goal']`` from each env's reset)."""
+        self.goals = torch.as_tensor(np.asarray(goals), dtype=torch.float32)
+        E = len(self.goals)
+        self.hist = [deque(maxlen=self.history_len) for _ in range(E)]
+        self.queue = [deque() for _ in range(E)]
+
+    def _past(self, i: int) -> torch.Tensor:
+        """The strided past window of env i: states t-(P-1)s ... t, the current one last."""
+        h = list(self.hist[i])
+        idx = list(range(len(h) - 1, -1, -self.stride))[: self.max_past][::-1]
+        return torch.as_tensor(np.stack([h[j] for j in idx]), dtype=torch.float32)  # (P, S)
+
+    def act(self, obs: np.ndarray, active=None) -> np.ndarray:
+        """obs (E, S) -> actions (E, A). ``active`` (E,) bool: envs still running (others get zeros)."""
+        import time
+
+        E = len(obs)
+        active = np.ones(E, bool) if active is None else np.asarray(active, bool)
+        for i in np.flatnonzero(active):
+            self.hist[i].append(np.asarray(obs[i], dtype=np.float32))
+        need = [i for i in np.flatnonzero(active) if not self.queue[i]]
+        if need:
+            pasts = [self._past(i) for i in need]
+            P = min(p.shape[0] for p in pasts)  # equal unless episodes started at different times
+            past = torch.stack([p[-P:] for p in pasts])                            # (E', P, S)
+            t0 = time.perf_counter()
+            plan = self.planner.plan(past, self.goals[need], record=False)
+            self.plan_time_s += time.perf_counter() - t0
+            self.plan_calls += 1
+            self.last_plan = plan
+            for j, i in enumerate(need):
+                self.queue[i].extend(plan.actions[j].numpy())
+        out = np.zeros((E, self.planner.model.cfg.action_dim), dtype=np.float32)
+        for i in np.flatnonzero(active):
+            out[i] = self.queue[i].popleft()
+        return out
+
+
+class Agent:
+    """One environment: ``reset(goal)``, ``act(obs)``; ``last_plan`` for plots."""
+
+    def __init__(self, batch_agent: BatchAgent):
+        self._agent = batch_agent
+
+    @classmethod
+    def from_checkpoint(cls, path, device=None, seed: int = 0, **planner_overrides) -> "Agent":
+        return cls(load_batch_agent(path, device, seed, **planner_overrides))
+
+    @property
+    def planner(self) -> Planner:
+        return self._agent.planner
+
+    @property
+    def last_plan(self) -> Plan | None:
+        return self._agent.last_plan
+
+    def reset(self, goal: np.ndarray) -> None:
+        """goal: the 28-d goal observation (``info['goal']`` from ``env.reset``)."""
+        goal = np.asarray(goal, dtype=np.float32)
+        if goal.shape != (self.planner.model.cfg.obs_dim,):
+            raise ValueError(f"goal must have shape ({self.planner.model.cfg.obs_dim},), got {goal.shape}")
+        self._agent.reset(goal[None])
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """obs (S,) -> action (A,) in [-1, 1]."""
+        if len(self._agent.goals) != 1:
+            raise RuntimeError("call agent.reset(goal) before agent.act(obs)")
+        return self._agent.act(np.asarray(obs)[None])[0]
+
+
+def load_batch_agent(path, device=None, seed: int = 0, **planner_overrides) -> BatchAgent:
+    """A BatchAgent from a checkpoint; overrides: num_candidates, top_k, refine_steps, replan_every."""
+    cfg, model, idm, norm, _ = load_models(path, device)
+    known = set(cfg.plan.__dataclass_fields__)
+    bad = set(planner_overrides) - known
+    if bad:
+        raise TypeError(f"unknown planner settings {sorted(bad)}; choose from {sorted(known)}")
+    plan_cfg = replace(cfg.plan, **{k: v for k, v in planner_overrides.items() if v is not None})
+    planner = Planner(model, idm, norm, plan_cfg, torch.Generator().manual_seed(seed))
+    return BatchAgent(planner, cfg.model.stride, cfg.model.max_past)

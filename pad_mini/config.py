@@ -1,0 +1,157 @@
+"""Typed configs and named presets: ``preset("paper")`` and ``preset("cpu")``.
+
+Symbols (one table everywhere): ``B`` batch or candidates, ``P`` past length,
+``H`` horizon (future latents), ``D`` latent dim, ``S`` state dim, ``A`` action
+dim, ``T`` refinement steps, ``s`` temporal stride (environment steps between
+two latents; 1 in the paper).
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, fields, replace
+
+
+@dataclass
+class ModelConfig:
+    """Architecture of f (encoder), E (energy), p (projector) and g (inverse dynamics)."""
+
+    obs_dim: int = 28                 # S: cube-single state
+    action_dim: int = 5               # A
+    latent_dim: int = 128             # D = d (App. B)
+    horizon: int = 80                 # H future latents (App. B)
+    max_past: int = 16                # P_max past latents (App. B)
+    stride: int = 1                   # s: env steps between consecutive latents (paper: 1)
+    encoder_hidden: int = 256         # f: 2-layer MLP + LayerNorm (Sec. 5)
+    conv_channels: tuple = (256, 384)  # E stage (i): 2 conv layers d -> 256 -> 384, kernel 3 (App. B)
+    conv_strides: tuple = (2, 2)      # temporal reduction x4 in the paper
+    width: int = 384                  # Transformer model dim (App. B)
+    n_blocks: int = 3                 # Transformer blocks (App. B)
+    n_heads: int = 4                  # heads per block (App. B)
+    mlp_ratio: int = 4                # Transformer MLP hidden = ratio * width
+    goal_hidden: int = 384            # goal token: 3-layer MLP of s_g (Sec. 5)
+    lambda_freqs: int = 32            # sinusoidal embedding of lambda: 32 log-spaced frequencies
+    lambda_hidden: int = 384          # lambda token: 3-layer MLP of the embedding (Sec. 5)
+    projector_hidden: int = 512       # p: 2-layer MLP, 128*512*2 ~ 130K params (Sec. 4.2)
+    use_projector: bool = True        # Table 4 / Fig. 2 ablation switch
+    goal_dims: str = "full"           # 'full': s_g is the 28-d state (paper); 'cube': only dims 19:28
+    idm_hidden: int = 512             # g: MLP with two hidden layers (Sec. 4.5)
+    eta_init: float = 2.5             # learnable step size, init 2.5 (App. B)
+
+    @property
+    def window(self) -> int:
+        """Latents per training window: past + future."""
+        return self.max_past + self.horizon
+
+
+@dataclass
+class TrainConfig:
+    """Alg. 1 and its optimiser (App. B)."""
+
+    steps: int = 200_000              # gradient updates (App. B)
+    batch_size: int = 512             # App. B
+    lr: float = 3e-4                  # cosine decay 3e-4 -> 3e-5 (App. B)
+    lr_min: float = 3e-5
+    weight_decay: float = 0.01        # AdamW default; none on eta, biases, norms
+    grad_clip: float = 1.0            # outer gradient-norm clipping
+    refine_steps: int = 2             # T (App. B)
+    idm_lr: float = 3e-4              # inverse dynamics: its own Adam, detached latents
+    idm_final_steps: int = 0          # extra g-only steps on the final frozen encoder
+    obs_std_floor: float = 0.05       # normalisation: std floored (joint 5 is almost constant)
+    log_every: int = 50               # steps between log lines
+    checkpoint_minutes: float = 5.0   # wall-clock minutes between checkpoints
+
+
+@dataclass
+class PlanConfig:
+    """Alg. 2 and online replanning (Sec. 4.4)."""
+
+    num_candidates: int = 768         # B temporal hypotheses (Sec. 5)
+    top_k: int = 5                    # K (Sec. 5)
+    refine_steps: int = 2             # T, same as training (Sec. 5)
+    replan_every: int = 1             # N planned transitions executed before replanning (Sec. 5)
+
+
+@dataclass
+class PaDConfig:
+    """Everything a run needs; stored in every checkpoint."""
+
+    name: str = "paper"
+    model: ModelConfig = field(default_factory=ModelConfig)
+    train: TrainConfig = field(default_factory=TrainConfig)
+    plan: PlanConfig = field(default_factory=PlanConfig)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @staticmethod
+    def from_dict(d: dict) -> "PaDConfig":
+        def build(cls, sub):
+            known = {f.name for f in fields(cls)}
+            unknown = set(sub) - known
+            if unknown:
+                raise ValueError(f"unknown {cls.__name__} fields {sorted(unknown)}: checkpoint from another version?")
+            kw = {k: tuple(v) if isinstance(v, list) else v for k, v in sub.items()}
+            return cls(**kw)
+        return PaDConfig(name=d["name"], model=build(ModelConfig, d["model"]),
+                         train=build(TrainConfig, d["train"]), plan=build(PlanConfig, d["plan"]))
+
+
+def _paper() -> PaDConfig:
+    """Appendix B exactly: d=128, H=80, P_max=16, conv (d,256,384), 3x4x384, eta 2.5, T=2,
+    AdamW cosine 3e-4 -> 3e-5, batch 512, 200K updates, B=768, K=5, N=1. ~6.5M params (f+E+p)."""
+    return PaDConfig(name="paper")
+
+
+def _cpu() -> PaDConfig:
+    """The preset a 2-core laptop trains in about an hour.
+
+    Deviations from the paper, each measured (data/experiments.md, README "Performance"):
+    - widths: d=32, conv 64->128, width 128, 2 blocks: ~24x fewer FLOPs per window than
+      the paper preset (the paper preset costs ~15 s per batch-512 step on 2 cores).
+    - temporal stride s=4 (deviation from the paper, which plans every env step): H=24 future
+      latents cover 96 env steps, as far as the evaluation goals lie (80-100 steps), with
+      P_max=4 past latents (16 steps). Without a stride the same compute covers only ~40
+      steps and evaluation goals fall outside anything lambda covered in training (issue 6).
+    - the convolution keeps the temporal resolution (strides 1,1): with 28 latents a /4
+      reduction leaves 7 tokens, too coarse to place a grasp.
+    - inverse dynamics decodes the s=4 actions between two planned latents.
+    - batch 64 with lr 1e-3 -> 1e-4: on this CPU the cost per window is linear in batch size,
+      so small batches buy more updates for the same wall time.
+    - planning: B=256 candidates (a call stays near 100 ms on 2 cores), replan every
+      planned transition (N=1 = 4 env steps).
+    """
+    return PaDConfig(
+        name="cpu",
+        model=ModelConfig(latent_dim=32, horizon=24, max_past=4, stride=4, encoder_hidden=128,
+                          conv_channels=(64, 128), conv_strides=(1, 1), width=128, n_blocks=2,
+                          n_heads=4, goal_hidden=128, lambda_hidden=128, projector_hidden=128,
+                          idm_hidden=256),
+        train=TrainConfig(steps=20_000, batch_size=64, lr=1e-3, lr_min=1e-4, idm_final_steps=2000),
+        plan=PlanConfig(num_candidates=256, top_k=5, refine_steps=2, replan_every=1),
+    )
+
+
+def _tiny() -> PaDConfig:
+    """A model for tests and fast-mode notebooks: seconds, not minutes. Not for results."""
+    return PaDConfig(
+        name="tiny",
+        model=ModelConfig(latent_dim=8, horizon=8, max_past=2, stride=2, encoder_hidden=32,
+                          conv_channels=(16, 32), conv_strides=(1, 1), width=32, n_blocks=1,
+                          n_heads=2, goal_hidden=32, lambda_freqs=8, lambda_hidden=32,
+                          projector_hidden=32, idm_hidden=32),
+        train=TrainConfig(steps=200, batch_size=32, lr=1e-3, lr_min=1e-4, log_every=20,
+                          idm_final_steps=50),
+        plan=PlanConfig(num_candidates=32, top_k=4, refine_steps=2, replan_every=1),
+    )
+
+
+PRESETS = {"paper": _paper, "cpu": _cpu, "tiny": _tiny}
+
+
+def preset(name: str, **overrides) -> PaDConfig:
+    """A named preset (``paper``, ``cpu``, ``tiny``), optionally with top-level overrides.
+
+    ``preset("cpu", train=replace(preset("cpu").train, steps=100))``.
+    """
+    if name not in PRESETS:
+        raise ValueError(f"unknown preset {name!r}; choose one of {sorted(PRESETS)}")
+    return replace(PRESETS[name](), **overrides)

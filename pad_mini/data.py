@@ -1,0 +1,258 @@
+"""Regenerate and load OGBench cube-single datasets.
+
+Generation follows OGBench's ``data_gen_scripts/generate_manipspace.py``:
+the ``data_collection`` env, 1001-row episodes, the same scripted oracles and
+noise, a new target whenever the oracle is done, ``episodes // 10``
+validation episodes in ``<name>-val.npz``, the same keys, shapes and dtypes.
+Unlike OGBench's script it is reproducible: every episode is seeded from
+``(seed, episode index)``, so the arrays do not depend on ``--workers``.
+
+CLI::
+
+    python -m pad_mini.data generate --dataset cube-single-play-v0 --episodes 1000 \\
+        --seed 0 --out data/datasets/cube-single-play-v0.npz --workers 2
+"""
+from __future__ import annotations
+
+import argparse
+import multiprocessing as mp
+import os
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+EPISODE_ROWS = 1001
+# key -> (trailing shape, dtype) of OGBench's cube-single files.
+SCHEMA = {
+    "observations": ((28,), np.float32),
+    "actions": ((5,), np.float32),
+    "terminals": ((), np.bool_),
+    "qpos": ((21,), np.float32),
+    "qvel": ((20,), np.float32),
+}
+KINDS = {"cube-single-play-v0": "play", "cube-single-noisy-v0": "noisy"}
+
+
+@dataclass
+class EpisodeStats:
+    subtasks: int = 0   # oracle targets finished (``oracle.done``)
+    successes: int = 0  # of those, how many had the cube within 4 cm of the target
+
+
+def episode_seed(seed: int, episode: int) -> int:
+    """The seed of one episode: independent of which worker runs it."""
+    return int(np.random.SeedSequence([seed, episode]).generate_state(1)[0])
+
+
+def generate_episode(env, kind: str, seed: int, rows: int = EPISODE_ROWS):
+    """Roll out one data-collection episode with OGBench's oracle for ``kind``.
+
+    Returns ``(arrays, EpisodeStats)`` with ``arrays`` keyed as ``SCHEMA``.
+    """
+    from ogbench.manipspace.oracles.markov.cube_markov import CubeMarkovOracle
+    from ogbench.manipspace.oracles.plan.cube_plan import CubePlanOracle
+
+    np.random.seed(seed)  # the oracles draw from numpy's global RNG
+    rng = np.random.default_rng(seed + 1)  # our own draws: xi, random actions, action noise
+    if kind == "play":
+        oracle = CubePlanOracle(env=env, noise=0.1, noise_smoothing=0.5)
+        p_random, xi = 0.0, 0.0
+    elif kind == "noisy":
+        oracle = CubeMarkovOracle(env=env, min_norm=0.4)
+        p_random, xi = 0.1, rng.uniform(0.0, 0.1)  # per-episode noise level
+    else:
+        raise ValueError(f"kind must be 'play' or 'noisy', got {kind!r}")
+
+    out = {k: np.zeros((rows, *shape), dtype) for k, (shape, dtype) in SCHEMA.items()}
+    stats = EpisodeStats()
+    ob, info = env.reset(seed=seed)
+    oracle.reset(ob, info)
+    for t in range(rows):
+        if rng.random() < p_random:
+            action = rng.uniform(-1.0, 1.0, size=5)
+        else:
+            action = np.asarray(oracle.select_action(ob, info), dtype=np.float64)
+            if kind == "noisy":
+                action = action + rng.normal(0.0, [xi, xi, xi, 3 * xi, 10 * xi])
+        action = np.clip(action, -1.0, 1.0)
+        next_ob, _, terminated, truncated, info = env.step(action)
+        out["observations"][t] = ob
+        out["actions"][t] = action
+        out["terminals"][t] = t == rows - 1
+        out["qpos"][t] = info["prev_qpos"]
+        out["qvel"][t] = info["prev_qvel"]
+        ob = next_ob
+        if oracle.done:
+            stats.subtasks += 1
+            stats.successes += int(info["success"])
+            ob, info = env.unwrapped.set_new_target(return_info=True, p_stack=0.0)
+            oracle.reset(ob, info)
+    return out, stats
+
+
+def _worker(job):
+    """Generate a chunk of episodes ``(kind, seed, first, count, rows)`` in this process."""
+    kind, seed, first, count, rows = job
+    from .envs import make_collection_env
+
+    env = make_collection_env(rows)
+    parts, total = [], EpisodeStats()
+    for ep in range(first, first + count):
+        arrays, st = generate_episode(env, kind, episode_seed(seed, ep), rows)
+        parts.append(arrays)
+        total.subtasks += st.subtasks
+        total.successes += st.successes
+    env.close()
+    return {k: np.concatenate([p[k] for p in parts]) for k in SCHEMA}, total
+
+
+def generate(kind: str, episodes: int, seed: int, first_episode: int = 0, workers: int = 1,
+             rows: int = EPISODE_ROWS, chunk: int = 5, progress: bool = True):
+    """Generate ``episodes`` episodes (indices ``first_episode ...``); return ``(arrays, stats)``."""
+    from tqdm.auto import tqdm
+
+    jobs = [(kind, seed, s, min(chunk, first_episode + episodes - s), rows)
+            for s in range(first_episode, first_episode + episodes, chunk)]
+    parts, total = [], EpisodeStats()
+    bar = tqdm(total=episodes * rows, unit="row", desc=f"{kind} data", disable=not progress)
+    if workers <= 1:
+        results = map(_worker, jobs)
+        pool = None
+    else:
+        pool = mp.get_context("spawn").Pool(workers)
+        results = pool.imap(_worker, jobs)  # ordered: the file does not depend on workers
+    try:
+        for (arrays, st), job in zip(results, jobs):
+            parts.append(arrays)
+            total.subtasks += st.subtasks
+            total.successes += st.successes
+            bar.update(job[3] * rows)
+    finally:
+        bar.close()
+        if pool is not None:
+            pool.close()
+            pool.join()
+    return {k: np.concatenate([p[k] for p in parts]) for k in SCHEMA}, total
+
+
+def save_atomic(path: Path, arrays: dict, force: bool = False) -> None:
+    """``np.savez_compressed`` to a temporary file, then rename; never overwrite without ``force``."""
+    path = Path(path)
+    if path.exists() and not force:
+        raise FileExistsError(f"{path} exists; pass --force to overwrite it")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp.npz")
+    np.savez_compressed(tmp, **arrays)
+    os.replace(tmp, path)
+
+
+def val_path(path: Path) -> Path:
+    """``data/x.npz`` -> ``data/x-val.npz`` (OGBench's naming)."""
+    path = Path(path)
+    return path.with_name(path.stem + "-val" + path.suffix)
+
+
+def generate_command(path, dataset: str | None = None) -> str:
+    """The exact command that regenerates ``path``."""
+    p = Path(path)
+    name = dataset or p.stem.removesuffix("-val")
+    return (f"python -m pad_mini.data generate --dataset {name} --episodes 1000 --seed 0 "
+            f"--out {p.with_name(name + '.npz')} --workers 2")
+
+
+def validate_file(path) -> None:
+    """Check keys, trailing shapes and dtypes; raise ``ValueError`` naming what is wrong."""
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(
+            f"dataset {path} not found. Generate it with:\n  {generate_command(path)}\n"
+            "or download the official file (it loads with the same call).")
+    with np.load(path) as f:
+        for key in ("observations", "actions", "terminals"):
+            shape = SCHEMA[key][0]
+            if key not in f.files:
+                raise ValueError(f"{path}: missing key {key!r} (expected shape (N, {', '.join(map(str, shape))})"
+                                 f"{'' if shape else ' of bools'}); keys present: {f.files}")
+            arr = f[key]
+            if arr.shape[1:] != shape:
+                raise ValueError(f"{path}: key {key!r} has shape {arr.shape}, expected (N{''.join(', ' + str(s) for s in shape)}) "
+                                 f"for cube-single; is this a dataset of another environment?")
+        n = len(f["observations"])
+        for key in ("actions", "terminals"):
+            if len(f[key]) != n:
+                raise ValueError(f"{path}: key {key!r} has {len(f[key])} rows, 'observations' has {n}")
+
+
+def load(path, compact: bool = True) -> dict:
+    """Load a cube-single dataset (regenerated or official) through ``ogbench.utils.load_dataset``.
+
+    ``compact=True`` keeps every row and adds ``valids`` (0 on each episode's
+    last row), which is what trajectory windows need.
+    """
+    from ogbench.utils import load_dataset
+
+    validate_file(path)
+    return load_dataset(str(path), compact_dataset=compact, add_info=False)
+
+
+def episode_bounds(dataset: dict) -> np.ndarray:
+    """``(E, 2)`` start/end (exclusive) row of each episode of a compact dataset."""
+    if "valids" in dataset:
+        last = np.flatnonzero(dataset["valids"] == 0)  # the original terminal rows
+    else:
+        last = np.flatnonzero(dataset["terminals"] > 0)
+    ends = last + 1
+    starts = np.concatenate([[0], ends[:-1]])
+    return np.stack([starts, ends], axis=1)
+
+
+def summary(arrays: dict, stats: EpisodeStats | None = None) -> dict:
+    """Rows, episodes and (if known) the oracle's subtask success rate."""
+    out = {"rows": int(len(arrays["observations"])), "episodes": int(arrays["terminals"].sum())}
+    if stats is not None:
+        out["oracle_subtasks"] = stats.subtasks
+        out["oracle_success_rate"] = stats.successes / max(stats.subtasks, 1)
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m pad_mini.data", description=__doc__.split("\n")[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    g = sub.add_parser("generate", help="regenerate a dataset with OGBench's oracles")
+    g.add_argument("--dataset", required=True, choices=sorted(KINDS))
+    g.add_argument("--episodes", type=int, default=1000, help="training episodes (validation: episodes // 10)")
+    g.add_argument("--seed", type=int, default=0)
+    g.add_argument("--out", required=True, type=Path)
+    g.add_argument("--workers", type=int, default=1)
+    g.add_argument("--rows", type=int, default=EPISODE_ROWS, help="rows per episode (OGBench: 1001)")
+    g.add_argument("--force", action="store_true", help="overwrite existing files")
+    args = ap.parse_args(argv)
+
+    out, val = args.out, val_path(args.out)
+    for p in (out, val):
+        if p.exists() and not args.force:
+            print(f"error: {p} exists; pass --force to overwrite it", file=sys.stderr)
+            return 2
+    kind = KINDS[args.dataset]
+    t0 = time.time()
+    n_val = args.episodes // 10
+    train, st = generate(kind, args.episodes, args.seed, 0, args.workers, args.rows)
+    valid, st_val = (generate(kind, n_val, args.seed, args.episodes, args.workers, args.rows)
+                     if n_val else (None, None))
+    save_atomic(out, train, args.force)
+    if valid is not None:
+        save_atomic(val, valid, args.force)
+    dt = time.time() - t0
+    s = summary(train, st)
+    print(f"wrote {out}: {s['rows']} rows, {s['episodes']} episodes, oracle success "
+          f"{s['oracle_success_rate']:.3f} over {s['oracle_subtasks']} subtasks"
+          + (f"; {val}: {len(valid['observations'])} rows" if valid is not None else "")
+          + f"; {dt:.0f} s ({(len(train['observations']) + (0 if valid is None else len(valid['observations']))) / dt:.0f} rows/s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,191 @@
+"""Closed-loop evaluation with OGBench's protocol (paper Sec. 5, App. A).
+
+    python -m pad_mini.evaluate --checkpoint data/checkpoints/pad_cpu_cube-single-play.pt \\
+        --episodes 20 --out data/results/NAME.json [--tasks 1 2 3 4 5] [--seed 0] [--video-dir DIR]
+
+An episode runs until ``terminated or truncated`` (200 steps, or the goal is
+reached) and succeeds if ``info['success']`` at its last step. The episodes of
+a task run side by side in ``--envs`` environments, planned for in one batched
+call. Rendering a video episode changes nothing that is counted.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .agent import BatchAgent, load_batch_agent
+from .layout import CUBE_DIMS, DATASETS, TASK_IDS, TASK_NAMES
+
+CUBE_XYZ = slice(CUBE_DIMS.start, CUBE_DIMS.start + 3)
+
+
+def episode_seed(seed: int, task: int, episode: int) -> int:
+    """Evaluation seeds: disjoint from the data seeds ``(seed, episode)`` by construction."""
+    return int(np.random.SeedSequence([seed, 1_000_003, task, episode]).generate_state(1)[0])
+
+
+def git_commit() -> str:
+    try:
+        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                              cwd=Path(__file__).parent).stdout.strip() or "unknown"
+    except OSError:
+        return "unknown"
+
+
+def run_episodes(agent: BatchAgent, env_name: str, task: int, seeds: list[int], video: bool = False,
+                 max_steps: int | None = None, progress_bar=None) -> tuple[list[dict], list]:
+    """Roll out ``len(seeds)`` episodes of one task side by side; env 0 is filmed if ``video``.
+
+    Returns per-episode records and the video frames (empty when not filmed).
+    """
+    from .envs import make_eval_env
+    from .video import side_by_side
+
+    envs = [make_eval_env(env_name, render=(video and i == 0)) for i in range(len(seeds))]
+    obs, goals, starts = [], [], []
+    frames, goal_frame = [], None
+    for i, (env, s) in enumerate(zip(envs, seeds)):
+        ob, info = env.reset(seed=s, options=dict(task_id=task, render_goal=(video and i == 0)))
+        obs.append(ob)
+        goals.append(info["goal"])
+        starts.append(ob[CUBE_XYZ].copy())
+        if video and i == 0:
+            goal_frame = info["goal_rendered"]
+            frames.append(side_by_side(goal_frame, env.render()))
+    obs, goals = np.array(obs), np.array(goals)
+    agent.reset(goals)
+    E = len(envs)
+    active = np.ones(E, bool)
+    steps = np.zeros(E, int)
+    success = np.zeros(E, bool)
+    max_lift = np.zeros(E)
+    min_dist = np.linalg.norm(obs[:, CUBE_XYZ] - goals[:, CUBE_XYZ], axis=1)
+    t = 0
+    while active.any() and (max_steps is None or t < max_steps):
+        actions = agent.act(obs, active)
+        for i in np.flatnonzero(active):
+            ob, _, terminated, truncated, info = envs[i].step(actions[i])
+            obs[i] = ob
+            steps[i] += 1
+            max_lift[i] = max(max_lift[i], ob[CUBE_XYZ][2] - starts[i][2])
+            min_dist[i] = min(min_dist[i], np.linalg.norm(ob[CUBE_XYZ] - goals[i][CUBE_XYZ]))
+            if video and i == 0:
+                frames.append(side_by_side(goal_frame, envs[i].render()))
+            if terminated or truncated:
+                active[i] = False
+                success[i] = bool(info["success"])
+                if progress_bar is not None:
+                    progress_bar.update(1)
+        t += 1
+    for env in envs:
+        env.close()
+    recs = []
+    for i in range(E):
+        final = float(np.linalg.norm(obs[i][CUBE_XYZ] - goals[i][CUBE_XYZ]))
+        start = float(np.linalg.norm(starts[i] - goals[i][CUBE_XYZ]))
+        recs.append(dict(seed=seeds[i], success=bool(success[i]), length=int(steps[i]),
+                         # diagnostics (observation units; x10 of metres): lift = cube z gain,
+                         # displacement = how much closer to the goal the cube ended up
+                         max_lift=float(max_lift[i]), final_dist=final, start_dist=start,
+                         min_dist=float(min_dist[i]), displacement=start - final))
+    return recs, frames
+
+
+def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, video_dir=None,
+             env_name: str | None = None, n_envs: int = 10, progress: bool = True, device=None,
+             **planner_overrides) -> dict:
+    """Evaluate a checkpoint on cube-single tasks; return the result dict (also what the CLI writes)."""
+    import torch
+    from tqdm.auto import tqdm
+
+    from .checkpoint import load_raw
+    from .video import write_mp4
+
+    ckpt = load_raw(checkpoint)
+    if env_name is None:
+        env_name = "cube-single-noisy-v0" if "noisy" in str(ckpt.get("dataset", "")) else "cube-single-play-v0"
+    if env_name not in DATASETS:
+        raise ValueError(f"unknown env {env_name!r}; choose one of {DATASETS}")
+    bad = [k for k in tasks if k not in TASK_IDS]
+    if bad:
+        raise ValueError(f"unknown task ids {bad}; cube-single has tasks {list(TASK_IDS)}")
+    agent = load_batch_agent(checkpoint, device, seed, **planner_overrides)
+    t_start = time.time()
+    per_task, videos = {}, {}
+    env_steps = 0
+    for task in tasks:
+        agent.planner.gen.manual_seed(episode_seed(seed, task, 10**9))  # a task's outcome is its own
+        seeds = [episode_seed(seed, task, e) for e in range(episodes)]
+        recs, bar = [], tqdm(total=episodes, desc=f"task {task} {TASK_NAMES[task]}", disable=not progress)
+        for start in range(0, episodes, n_envs):
+            film = video_dir is not None and start == 0
+            r, frames = run_episodes(agent, env_name, task, seeds[start:start + n_envs], film, progress_bar=bar)
+            recs += r
+            if film:
+                videos[task] = str(write_mp4(Path(video_dir) / f"task{task}.mp4", frames))
+        bar.close()
+        env_steps += sum(r["length"] for r in recs)
+        lengths = [r["length"] for r in recs if r["success"]]
+        per_task[str(task)] = dict(
+            name=TASK_NAMES[task], success_rate=float(np.mean([r["success"] for r in recs])),
+            mean_length_success=float(np.mean(lengths)) if lengths else None,
+            lengths_success=lengths, lift_rate=float(np.mean([r["max_lift"] > 0.2 for r in recs])),
+            mean_displacement=float(np.mean([r["displacement"] for r in recs])), episodes=recs)
+    wall = time.time() - t_start
+    all_len = [l for t in per_task.values() for l in t["lengths_success"]]
+    cfg = agent.planner.cfg
+    return dict(
+        checkpoint=str(checkpoint), env=env_name, episodes_per_task=episodes, tasks=list(tasks), seed=seed,
+        overall_success=float(np.mean([t["success_rate"] for t in per_task.values()])),
+        mean_length_success=float(np.mean(all_len)) if all_len else None,
+        per_task=per_task, planner=dict(cfg.__dict__), plan_calls=agent.plan_calls,
+        plan_call_ms=1000 * agent.plan_time_s / max(agent.plan_calls, 1),
+        wall_time_s=wall, env_steps=env_steps, env_steps_per_s=env_steps / wall, n_envs=n_envs,
+        train_step=ckpt.get("step"), train_wall_time_s=ckpt.get("wall_time_s"), config=ckpt["config"],
+        git_commit=git_commit(), torch_threads=torch.get_num_threads(), videos=videos)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m pad_mini.evaluate", description=__doc__.split("\n")[0])
+    ap.add_argument("--checkpoint", required=True, type=Path)
+    ap.add_argument("--episodes", type=int, default=20, help="episodes per task (paper: 20)")
+    ap.add_argument("--tasks", type=int, nargs="+", default=list(TASK_IDS))
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--env", default=None, help="default: the checkpoint's dataset")
+    ap.add_argument("--envs", type=int, default=10, help="environments run side by side")
+    ap.add_argument("--video-dir", type=Path, default=None)
+    ap.add_argument("--num-candidates", type=int, default=None)
+    ap.add_argument("--top-k", type=int, default=None)
+    ap.add_argument("--refine-steps", type=int, default=None)
+    ap.add_argument("--replan-every", type=int, default=None)
+    ap.add_argument("--threads", type=int, default=None)
+    ap.add_argument("--out", required=True, type=Path)
+    args = ap.parse_args(argv)
+    import torch
+
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    try:
+        res = evaluate(args.checkpoint, args.episodes, args.tasks, args.seed, args.video_dir, args.env,
+                       args.envs, num_candidates=args.num_candidates, top_k=args.top_k,
+                       refine_steps=args.refine_steps, replan_every=args.replan_every)
+    except (FileNotFoundError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    res["command"] = "python -m pad_mini.evaluate " + " ".join(argv if argv is not None else sys.argv[1:])
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(res, indent=1))
+    rates = " ".join(f"t{k}={v['success_rate']:.2f}" for k, v in res["per_task"].items())
+    print(f"overall success {res['overall_success']:.3f} ({rates}); plan call {res['plan_call_ms']:.0f} ms; "
+          f"{res['wall_time_s'] / 60:.1f} min; wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

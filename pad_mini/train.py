@@ -1,0 +1,264 @@
+"""Training as inference (Alg. 1) and the inverse dynamics model (Sec. 4.5).
+
+CLI::
+
+    python -m pad_mini.train --dataset data/datasets/cube-single-play-v0.npz --preset cpu \\
+        --steps 20000 --out data/checkpoints/NAME.pt [--resume]
+
+The log (one JSON object per line) goes to ``NAME.log.jsonl`` beside the checkpoint.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import torch
+import torch.nn.functional as F
+
+from . import data as data_mod
+from .checkpoint import FORMAT, default_device, load_raw, save_atomic
+from .config import PaDConfig, preset
+from .model import PaD, InverseDynamics
+from .normalize import Normalizer
+from .refine import refine
+from .relabel import WindowSampler, Windows, corrupt
+
+
+def encode_windows(model: PaD, norm: Normalizer, w: Windows, device):
+    """Alg. 1 lines 2-3: z_past = f(s_past), z_clean = sg(f(s_future)); goal normalised."""
+    z_past = model.encoder(norm(w.past.to(device)))                    # (B, P_max, D)
+    with torch.no_grad():
+        z_clean = model.encoder(norm(w.future.to(device)))             # (B, H, D), stop-gradient
+    return z_past, z_clean, norm(w.goal.to(device)), w.lam.to(device)
+
+
+def pad_loss(model: PaD, norm: Normalizer, w: Windows, gen: torch.Generator, steps: int, device,
+             with_stats: bool = False):
+    """Alg. 1: corrupt, refine T steps (second order), sum of smooth-L1 to z_clean.
+
+    Returns ``(loss, stats)``; ``stats`` holds per-step losses (and, with
+    ``with_stats``, the energy gap E(z^T) - E(z_clean) and the identity loss).
+    """
+    z_past, z_clean, goal, lam = encode_windows(model, norm, w, device)
+    z0, _ = corrupt(z_clean, gen)                                       # Alg. 1 lines 4-6
+    ref = refine(model, z0, z_past, goal, lam, steps, create_graph=True)  # Alg. 1 lines 8-14
+    step_losses = [F.smooth_l1_loss(z, z_clean) for z in ref.latents[1:]]  # Alg. 1 line 12
+    loss = torch.stack(step_losses).sum()
+    stats = {f"loss_step{t + 1}": l.item() for t, l in enumerate(step_losses)}
+    if with_stats:
+        with torch.no_grad():
+            zT = ref.latents[-1].detach()
+            e_ref = model.energy(zT, z_past, goal, lam)
+            e_clean = model.energy(z_clean, z_past, goal, lam)
+            stats["energy_gap"] = (e_ref - e_clean).mean().item()     # > 0: clean is lower, as it should be
+            stats["loss_identity"] = F.smooth_l1_loss(z0, z_clean).item()  # returning z0 unchanged
+    return loss, stats, z_past.detach(), z_clean
+
+
+def idm_loss(idm: InverseDynamics, z_past, z_clean, actions):
+    """g(z_t, z_{t+1}) -> the s actions between them, on detached latents (no gradient to f)."""
+    z = torch.cat([z_past[:, -1:], z_clean], dim=1).detach()            # (B, H+1, D): current, future
+    pred = idm(z[:, :-1], z[:, 1:])                                     # (B, H, s, A)
+    return F.mse_loss(pred, actions)
+
+
+def make_optimizers(model: PaD, idm: InverseDynamics, cfg: PaDConfig):
+    """AdamW; eta, biases and norm gains in a group without weight decay; cosine schedule (App. B)."""
+    decay, no_decay = [], []
+    for name, p in model.named_parameters():
+        (decay if p.ndim >= 2 and name != "energy.pos" else no_decay).append(p)
+    opt = torch.optim.AdamW([{"params": decay, "weight_decay": cfg.train.weight_decay},
+                             {"params": no_decay, "weight_decay": 0.0}], lr=cfg.train.lr)
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=max(cfg.train.steps, 1), eta_min=cfg.train.lr_min)
+    idm_opt = torch.optim.Adam(idm.parameters(), lr=cfg.train.idm_lr)
+    return opt, sched, idm_opt
+
+
+class Trainer:
+    """Holds everything a run needs; ``run()`` trains to ``cfg.train.steps`` with checkpoints."""
+
+    def __init__(self, cfg: PaDConfig, dataset_path, out, seed: int = 0, device=None, log_path=None):
+        self.cfg, self.out, self.device = cfg, Path(out), default_device(device)
+        self.dataset_path = str(dataset_path)
+        ds = data_mod.load(dataset_path)
+        obs = ds["observations"]
+        if obs.shape[1] != cfg.model.obs_dim:
+            raise ValueError(f"{dataset_path}: observations have {obs.shape[1]} dims, preset {cfg.name!r} "
+                             f"expects {cfg.model.obs_dim} (cube-single)")
+        self.norm = Normalizer.fit(obs, cfg.train.obs_std_floor)
+        self.sampler = WindowSampler(obs, ds["actions"], data_mod.episode_bounds(ds), cfg.model)
+        torch.manual_seed(seed)
+        self.model = PaD(cfg).to(self.device)
+        self.idm = InverseDynamics(cfg.model).to(self.device)
+        self.opt, self.sched, self.idm_opt = make_optimizers(self.model, self.idm, cfg)
+        self.gen = torch.Generator().manual_seed(seed)
+        self.seed, self.step, self.wall = seed, 0, 0.0
+        self.idm_step = 0
+        self.log_path = Path(log_path) if log_path else self.out.with_suffix(".log.jsonl")
+
+    # -- checkpoints ---------------------------------------------------------------------
+    def state(self) -> dict:
+        return {"format": FORMAT, "config": self.cfg.to_dict(), "model": self.model.state_dict(),
+                "idm": self.idm.state_dict(), "optimizer": self.opt.state_dict(),
+                "scheduler": self.sched.state_dict(), "idm_optimizer": self.idm_opt.state_dict(),
+                "normalizer": self.norm.state_dict(), "step": self.step, "idm_step": self.idm_step,
+                "rng": self.gen.get_state(), "seed": self.seed, "wall_time_s": self.wall,
+                "dataset": self.dataset_path, "num_parameters": self.model.num_parameters()}
+
+    def save(self) -> None:
+        save_atomic(self.state(), self.out)
+
+    def load(self, path) -> None:
+        ck = load_raw(path, map_location=self.device)
+        if ck["config"]["model"] != self.cfg.to_dict()["model"]:
+            raise ValueError(f"{path} was trained with preset {ck['config']['name']!r} and another model "
+                             f"config; resume it with that preset, or write to a new --out")
+        self.model.load_state_dict(ck["model"])
+        self.idm.load_state_dict(ck["idm"])
+        self.opt.load_state_dict(ck["optimizer"])
+        self.sched.load_state_dict(ck["scheduler"])
+        self.idm_opt.load_state_dict(ck["idm_optimizer"])
+        self.norm = Normalizer.from_state_dict(ck["normalizer"])
+        self.gen.set_state(ck["rng"])
+        self.step, self.idm_step, self.wall = ck["step"], ck.get("idm_step", 0), ck["wall_time_s"]
+        # the log keeps only what the checkpoint has seen, so a resumed log has no duplicates
+        if self.log_path.exists():
+            rows = [json.loads(l) for l in self.log_path.read_text().splitlines() if l.strip()]
+            self.log_path.write_text("".join(json.dumps(r) + "\n" for r in rows
+                                             if r.get("step", 0) <= self.step and r.get("phase") == "pad"
+                                             or r.get("phase") == "idm" and r.get("step", 0) <= self.idm_step))
+
+    # -- one update ----------------------------------------------------------------------
+    def train_step(self, with_stats: bool = False) -> dict:
+        self.model.train()
+        w = self.sampler.sample(self.cfg.train.batch_size, self.gen)
+        loss, stats, z_past, z_clean = pad_loss(self.model, self.norm, w, self.gen, self.cfg.train.refine_steps,
+                                                self.device, with_stats)
+        if not torch.isfinite(loss):
+            raise FloatingPointError(f"non-finite loss {loss.item()} at step {self.step + 1}; "
+                                     f"the last good checkpoint is {self.out} (step <= {self.step})")
+        self.opt.zero_grad(set_to_none=True)
+        loss.backward()
+        gnorm = torch.nn.utils.clip_grad_norm_(self.model.parameters(), self.cfg.train.grad_clip)
+        self.opt.step()
+        self.sched.step()
+        # inverse dynamics on the same window's detached latents (Sec. 4.5)
+        l_idm = idm_loss(self.idm, z_past, z_clean, w.actions.to(self.device))
+        self.idm_opt.zero_grad(set_to_none=True)
+        l_idm.backward()
+        self.idm_opt.step()
+        self.step += 1
+        stats.update(loss=loss.item(), idm_loss=l_idm.item(), grad_norm=float(gnorm),
+                     eta=self.model.eta.item(), lr=self.sched.get_last_lr()[0])
+        return stats
+
+    def idm_finetune_step(self) -> float:
+        """g alone on the final, frozen encoder's latents."""
+        w = self.sampler.sample(self.cfg.train.batch_size, self.gen)
+        with torch.no_grad():
+            z_past, z_clean, _, _ = encode_windows(self.model, self.norm, w, self.device)
+        l = idm_loss(self.idm, z_past, z_clean, w.actions.to(self.device))
+        self.idm_opt.zero_grad(set_to_none=True)
+        l.backward()
+        self.idm_opt.step()
+        self.idm_step += 1
+        return l.item()
+
+    def _log(self, row: dict) -> None:
+        self.log_path.parent.mkdir(parents=True, exist_ok=True)
+        with self.log_path.open("a") as f:
+            f.write(json.dumps(row) + "\n")
+
+    def run(self, stop_at: int | None = None, progress: bool = True, callback=None) -> None:
+        """Train to ``cfg.train.steps`` (or ``stop_at``), then fine-tune g; checkpoint as we go."""
+        from tqdm.auto import tqdm
+
+        tc = self.cfg.train
+        end = min(tc.steps, stop_at) if stop_at is not None else tc.steps
+        last_ckpt, t_run = time.time(), time.time()
+        bar = tqdm(total=end, initial=self.step, desc=f"train {self.cfg.name}", disable=not progress)
+        t0 = time.time()
+        while self.step < end:
+            log_now = (self.step + 1) % tc.log_every == 0 or self.step + 1 == end
+            stats = self.train_step(with_stats=log_now)
+            bar.update(1)
+            if log_now:
+                now = time.time()
+                self.wall += now - t0
+                t0 = now
+                row = {"phase": "pad", "step": self.step, "wall_time_s": round(self.wall, 2), **stats}
+                self._log(row)
+                bar.set_postfix(loss=f"{stats['loss']:.4f}", eta=f"{stats['eta']:.2f}")
+                if callback is not None:
+                    callback(row)
+            if time.time() - last_ckpt > 60 * tc.checkpoint_minutes:
+                self.wall += time.time() - t0
+                t0 = time.time()
+                self.save()
+                last_ckpt = time.time()
+        bar.close()
+        self.wall += time.time() - t0
+        t0 = time.time()
+        if self.step >= tc.steps and self.idm_step < tc.idm_final_steps:
+            for _ in tqdm(range(self.idm_step, tc.idm_final_steps), desc="inverse dynamics", disable=not progress):
+                l = self.idm_finetune_step()
+                if self.idm_step % tc.log_every == 0 or self.idm_step == tc.idm_final_steps:
+                    self._log({"phase": "idm", "step": self.idm_step, "idm_loss": l})
+        self.wall += time.time() - t0
+        self.save()
+
+
+def train(cfg: PaDConfig, dataset, out, seed: int = 0, resume: bool = False, device=None,
+          stop_at: int | None = None, progress: bool = True, callback=None) -> Trainer:
+    """Python entry point (notebooks, tests): build a Trainer, optionally resume, run."""
+    tr = Trainer(cfg, dataset, out, seed, device)
+    if resume:
+        tr.load(out)
+    elif Path(out).exists():
+        raise FileExistsError(f"{out} exists: pass resume=True (--resume) to continue it, or choose a new out")
+    tr.run(stop_at=stop_at, progress=progress, callback=callback)
+    return tr
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m pad_mini.train", description="Train PaD (Alg. 1) and g.")
+    ap.add_argument("--dataset", required=True, type=Path)
+    ap.add_argument("--preset", default="cpu")
+    ap.add_argument("--steps", type=int, default=None, help="gradient updates (default: the preset's)")
+    ap.add_argument("--batch-size", type=int, default=None)
+    ap.add_argument("--lr", type=float, default=None)
+    ap.add_argument("--goal-dims", choices=["full", "cube"], default=None)
+    ap.add_argument("--no-projector", action="store_true", help="the projector ablation (Table 4)")
+    ap.add_argument("--out", required=True, type=Path)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--resume", action="store_true", help="continue the run stored in --out")
+    ap.add_argument("--stop-at", type=int, default=None, help="stop (with a checkpoint) at this step")
+    ap.add_argument("--threads", type=int, default=None, help="torch CPU threads")
+    ap.add_argument("--device", default=None)
+    args = ap.parse_args(argv)
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    cfg = preset(args.preset)
+    tr_over = {k: v for k, v in dict(steps=args.steps, batch_size=args.batch_size, lr=args.lr).items() if v is not None}
+    m_over = {}
+    if args.goal_dims:
+        m_over["goal_dims"] = args.goal_dims
+    if args.no_projector:
+        m_over["use_projector"] = False
+    cfg = replace(cfg, train=replace(cfg.train, **tr_over), model=replace(cfg.model, **m_over))
+    try:
+        tr = train(cfg, args.dataset, args.out, args.seed, args.resume, args.device, args.stop_at)
+    except (FileNotFoundError, FileExistsError, ValueError, FloatingPointError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print(f"saved {args.out} at step {tr.step} ({tr.model.num_parameters():,} parameters, "
+          f"{tr.wall / 60:.1f} min of training)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,44 @@
+"""Videos of rollouts: goal frame beside the live frame (as OGBench's evaluation shows them)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+FPS = 20  # cube-single runs at 20 Hz (control_timestep 0.05 s)
+
+
+def side_by_side(goal_frame: np.ndarray, frame: np.ndarray) -> np.ndarray:
+    """(h, w, 3) goal and live frames -> (h, 2w, 3), goal on the left."""
+    return np.concatenate([goal_frame, frame], axis=1)
+
+
+def write_mp4(path, frames, fps: int = FPS) -> Path:
+    """Write frames (T, h, w, 3) uint8 to an H.264 mp4 (yuv420p, plays everywhere) with mediapy."""
+    import imageio_ffmpeg
+    import mediapy
+
+    mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())  # a bundled ffmpeg: no system package needed
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    mediapy.write_video(path, np.asarray(frames), fps=fps)
+    return path
+
+
+def read_mp4(path) -> np.ndarray:
+    """Read an mp4 back as (T, h, w, 3) uint8 (with imageio-ffmpeg's reader: mediapy's cannot
+    parse the header of the bundled ffmpeg 9)."""
+    import imageio_ffmpeg
+
+    gen = imageio_ffmpeg.read_frames(str(path))
+    meta = next(gen)
+    w, h = meta["size"]
+    return np.stack([np.frombuffer(f, np.uint8).reshape(h, w, 3) for f in gen])
+
+
+def show(frames_or_path, fps: int = FPS, width: int = 480) -> None:
+    """Show a video inline in a notebook (frames or an mp4 path)."""
+    import mediapy
+
+    frames = read_mp4(frames_or_path) if isinstance(frames_or_path, (str, Path)) else frames_or_path
+    mediapy.show_video(frames, fps=fps, width=width)

@@ -1,0 +1,72 @@
+import numpy as np
+import pytest
+
+from pad_mini import data
+
+
+@pytest.fixture(scope="module")
+def play():
+    return data.generate("play", episodes=2, seed=3, rows=300, progress=False)
+
+
+def test_keys_shapes_dtypes_terminals(play):
+    arrays, _ = play
+    for key, (shape, dtype) in data.SCHEMA.items():
+        assert arrays[key].shape == (600, *shape), key
+        assert arrays[key].dtype == dtype, key
+    assert arrays["terminals"].sum() == 2
+    assert arrays["terminals"][299] and arrays["terminals"][599]
+    assert np.all(np.abs(arrays["actions"]) <= 1.0)
+
+
+def test_same_seed_same_arrays_whatever_the_workers(play):
+    arrays, _ = play
+    again, _ = data.generate("play", episodes=2, seed=3, rows=300, workers=2, chunk=1, progress=False)
+    for k in arrays:
+        np.testing.assert_array_equal(arrays[k], again[k])
+    other, _ = data.generate("play", episodes=1, seed=4, rows=300, progress=False)
+    assert not np.array_equal(other["observations"], arrays["observations"][:300])
+
+
+def test_play_oracle_moves_the_cube_to_its_targets(play):
+    arrays, stats = play
+    assert stats.subtasks >= 4
+    assert stats.successes / stats.subtasks >= 0.8  # OGBench's oracles succeed on nearly every subtask
+    cube = arrays["observations"][:, 19:22]
+    assert np.ptp(cube[:, :2], axis=0).max() > 0.5  # the cube really travelled (> 5 cm)
+
+
+def test_noisy_has_random_actions_and_is_deterministic():
+    a, st = data.generate("noisy", episodes=1, seed=0, rows=300, progress=False)
+    b, _ = data.generate("noisy", episodes=1, seed=0, rows=300, progress=False)
+    np.testing.assert_array_equal(a["actions"], b["actions"])
+    assert st.subtasks >= 1
+
+
+def test_cli_writes_train_and_val_atomically_and_never_overwrites(tmp_path, capsys):
+    out = tmp_path / "cube-single-noisy-v0.npz"
+    args = ["generate", "--dataset", "cube-single-noisy-v0", "--episodes", "10", "--rows", "30",
+            "--out", str(out)]
+    assert data.main(args) == 0
+    val = data.val_path(out)
+    assert out.exists() and val.exists()
+    before = out.read_bytes()
+    assert data.main(args) == 2  # exists: refused, untouched
+    assert "--force" in capsys.readouterr().err
+    assert out.read_bytes() == before
+    ds = data.load(out)  # through ogbench.utils.load_dataset
+    assert ds["observations"].shape == (300, 28) and "valids" in ds
+    assert len(data.load(val)["observations"]) == 30
+    assert data.episode_bounds(ds).shape == (10, 2)
+
+
+def test_bad_files_give_clear_errors(tmp_path):
+    with pytest.raises(FileNotFoundError, match="python -m pad_mini.data generate"):
+        data.load(tmp_path / "cube-single-play-v0.npz")
+    np.savez(tmp_path / "nokey.npz", observations=np.zeros((5, 28), np.float32), terminals=np.zeros(5))
+    with pytest.raises(ValueError, match="missing key 'actions'"):
+        data.load(tmp_path / "nokey.npz")
+    np.savez(tmp_path / "dims.npz", observations=np.zeros((5, 40), np.float32),
+             actions=np.zeros((5, 5), np.float32), terminals=np.zeros(5))
+    with pytest.raises(ValueError, match=r"'observations' has shape \(5, 40\), expected \(N, 28\)"):
+        data.load(tmp_path / "dims.npz")

@@ -1,0 +1,114 @@
+"""The pipeline: a short real training run learns; checkpoints round-trip and resume exactly."""
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import torch
+
+from pad_mini.checkpoint import load_models, load_raw
+from pad_mini.config import preset
+from pad_mini.refine import refine
+from pad_mini.relabel import corrupt
+from pad_mini.train import encode_windows, main, train
+
+
+def test_a_few_hundred_steps_learn_to_denoise_and_rank(tiny_checkpoint):
+    path, tr = tiny_checkpoint
+    cfg, model, _, norm, _ = load_models(path)
+    gen = torch.Generator().manual_seed(123)
+    w = tr.sampler.sample(2048, gen)
+    z_past, z_clean, goal, lam = encode_windows(model, norm, w, "cpu")
+    z0, _ = corrupt(z_clean, gen)
+    ref = refine(model, z0, z_past.detach(), goal, lam, cfg.train.refine_steps, create_graph=False)
+    loss_refined = torch.nn.functional.smooth_l1_loss(ref.latents[-1], z_clean).item()
+    loss_identity = torch.nn.functional.smooth_l1_loss(z0, z_clean).item()
+    print(f"denoising loss {loss_refined:.4f} vs returning the corrupted input {loss_identity:.4f}")
+    assert loss_refined < 0.8 * loss_identity
+    with torch.no_grad():
+        e_true = model.energy(z_clean, z_past, goal, lam)
+        e_wrong = model.energy(z_clean.roll(1, dims=0), z_past, goal, lam)  # another window's future
+    frac = (e_true < e_wrong).float().mean().item()
+    print(f"true future ranked below a mismatched one in {frac:.0%} of windows")
+    assert frac > 0.55  # an untrained model scores ~0.5; the paper-size model far more (README)
+
+
+def test_log_file_has_the_promised_fields(tiny_checkpoint):
+    path, _ = tiny_checkpoint
+    rows = [json.loads(l) for l in path.with_suffix(".log.jsonl").read_text().splitlines()]
+    pad = [r for r in rows if r["phase"] == "pad"]
+    for key in ("loss_step1", "loss_step2", "energy_gap", "eta", "lr", "loss", "idm_loss", "wall_time_s"):
+        assert key in pad[-1], key
+    assert pad[-1]["step"] == 300 and any(r["phase"] == "idm" for r in rows)
+
+
+def test_checkpoint_round_trip(tiny_checkpoint):
+    path, tr = tiny_checkpoint
+    cfg, model, idm, norm, ck = load_models(path)
+    assert cfg == tr.cfg and ck["step"] == 300
+    for (k, a), b in zip(model.state_dict().items(), tr.model.state_dict().values()):
+        assert torch.equal(a, b), k
+    assert torch.equal(norm.mean, tr.norm.mean)
+
+
+def test_resume_gives_the_same_losses(small_dataset, tmp_path):
+    cfg = preset("tiny")
+    cfg = replace(cfg, train=replace(cfg.train, steps=40, log_every=10, idm_final_steps=10))
+    a = train(cfg, small_dataset, tmp_path / "a.pt", progress=False)
+    train(cfg, small_dataset, tmp_path / "b.pt", progress=False, stop_at=20)   # interrupted...
+    b = train(cfg, small_dataset, tmp_path / "b.pt", progress=False, resume=True)  # ...and resumed
+    la = [json.loads(l) for l in (tmp_path / "a.log.jsonl").read_text().splitlines()]
+    lb = [json.loads(l) for l in (tmp_path / "b.log.jsonl").read_text().splitlines()]
+    assert [r["step"] for r in la] == [r["step"] for r in lb]
+    for ra, rb in zip(la, lb):
+        for k in ("loss", "loss_step1", "idm_loss"):
+            if k in ra:
+                assert ra[k] == rb[k], (ra["step"], k)
+    for x, y in zip(a.model.parameters(), b.model.parameters()):
+        assert torch.equal(x, y)
+
+
+def test_existing_checkpoint_is_never_overwritten(tiny_checkpoint, small_dataset, capsys):
+    path, _ = tiny_checkpoint
+    before = path.read_bytes()
+    assert main(["--dataset", str(small_dataset), "--preset", "tiny", "--steps", "5", "--out", str(path)]) == 2
+    assert "--resume" in capsys.readouterr().err
+    assert path.read_bytes() == before
+
+
+def test_bad_inputs_give_clear_errors(tiny_checkpoint, small_dataset, tmp_path, capsys):
+    path, _ = tiny_checkpoint
+    # a dataset of another dimension
+    bad = tmp_path / "other.npz"
+    np.savez(bad, observations=np.zeros((50, 30), np.float32), actions=np.zeros((50, 5), np.float32),
+             terminals=np.zeros(50))
+    assert main(["--dataset", str(bad), "--preset", "tiny", "--out", str(tmp_path / "x.pt")]) == 2
+    assert "expected (N, 28)" in capsys.readouterr().err
+    # resuming a checkpoint with another preset
+    copy = tmp_path / "copy.pt"
+    copy.write_bytes(path.read_bytes())
+    assert main(["--dataset", str(small_dataset), "--preset", "cpu", "--out", str(copy), "--resume"]) == 2
+    assert "preset 'tiny'" in capsys.readouterr().err
+    # a truncated checkpoint
+    trunc = tmp_path / "trunc.pt"
+    trunc.write_bytes(path.read_bytes()[:1000])
+    with pytest.raises(ValueError, match="truncated"):
+        load_raw(trunc)
+    torch.save({"weights": 1}, tmp_path / "foreign.pt")
+    with pytest.raises(ValueError, match="not a pad_mini checkpoint"):
+        load_raw(tmp_path / "foreign.pt")
+
+
+def test_nan_loss_stops_with_the_step_and_keeps_the_checkpoint(small_dataset, tmp_path):
+    from pad_mini.train import Trainer
+
+    cfg = preset("tiny")
+    cfg = replace(cfg, train=replace(cfg.train, steps=10))
+    tr = Trainer(cfg, small_dataset, tmp_path / "n.pt")
+    tr.run(stop_at=5, progress=False)
+    before = (tmp_path / "n.pt").read_bytes()
+    with torch.no_grad():
+        tr.model.energy.head.bias.fill_(float("nan"))
+    with pytest.raises(FloatingPointError, match="step 6"):
+        tr.run(progress=False)
+    assert (tmp_path / "n.pt").read_bytes() == before
