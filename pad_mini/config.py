@@ -58,6 +58,7 @@ class TrainConfig:
     obs_std_floor: float = 0.05       # normalisation: std floored (joint 5 is almost constant)
     log_every: int = 50               # steps between log lines
     checkpoint_minutes: float = 5.0   # wall-clock minutes between checkpoints
+    snapshot_every: int = 0           # keep a copy every N steps in snapshots/ (learning curves); 0: none
 
 
 @dataclass
@@ -116,6 +117,9 @@ def _cpu() -> PaDConfig:
     - inverse dynamics decodes the s=4 actions between two planned latents.
     - batch 64 with lr 1e-3 -> 1e-4: on this CPU the cost per window is linear in batch size,
       so small batches buy more updates for the same wall time.
+    - the goal token sees only the cube part of s_g (dims 19:28): OGBench's evaluation goals carry
+      a random arm pose, and a model conditioned on it chased that pose instead of the cube
+      (issue 6). Success is judged on the cube alone. The paper preset keeps the full state.
     - planning: B=256 candidates (a call stays near 100 ms on 2 cores), replan every
       planned transition (N=1 = 4 env steps).
     """
@@ -124,8 +128,9 @@ def _cpu() -> PaDConfig:
         model=ModelConfig(latent_dim=32, horizon=24, max_past=4, stride=4, encoder_hidden=128,
                           conv_channels=(64, 128), conv_strides=(1, 1), width=128, n_blocks=2,
                           n_heads=4, goal_hidden=128, lambda_hidden=128, projector_hidden=128,
-                          idm_hidden=256),
-        train=TrainConfig(steps=20_000, batch_size=64, lr=1e-3, lr_min=1e-4, idm_final_steps=2000),
+                          goal_dims="cube", idm_hidden=256),
+        train=TrainConfig(steps=12_000, batch_size=64, lr=1e-3, lr_min=1e-4, idm_final_steps=2000,
+                          snapshot_every=2000),
         plan=PlanConfig(num_candidates=256, top_k=5, refine_steps=2, replan_every=1),
     )
 

@@ -195,6 +195,10 @@ class Trainer:
                 bar.set_postfix(loss=f"{stats['loss']:.4f}", eta=f"{stats['eta']:.2f}")
                 if callback is not None:
                     callback(row)
+            if tc.snapshot_every and self.step % tc.snapshot_every == 0:
+                self.wall += time.time() - t0
+                t0 = time.time()
+                save_atomic(self.state(), self.out.parent / "snapshots" / f"{self.out.stem}.step{self.step:06d}.pt")
             if time.time() - last_ckpt > 60 * tc.checkpoint_minutes:
                 self.wall += time.time() - t0
                 t0 = time.time()
