@@ -103,24 +103,24 @@ def _paper() -> PaDConfig:
 
 
 def _cpu() -> PaDConfig:
-    """The preset a 2-core laptop trains in about an hour.
+    """The preset a 2-core laptop trains in about an hour (8K updates of batch 64 on one core).
 
-    Deviations from the paper, each measured (data/experiments.md, README "Performance"):
-    - widths: d=32, conv 64->128, width 128, 2 blocks: ~24x fewer FLOPs per window than
-      the paper preset (the paper preset costs ~15 s per batch-512 step on 2 cores).
-    - temporal stride s=4 (deviation from the paper, which plans every env step): H=24 future
-      latents cover 96 env steps, as far as the evaluation goals lie (80-100 steps), with
-      P_max=4 past latents (16 steps). Without a stride the same compute covers only ~40
-      steps and evaluation goals fall outside anything lambda covered in training (issue 6).
-    - the convolution keeps the temporal resolution (strides 1,1): with 28 latents a /4
-      reduction leaves 7 tokens, too coarse to place a grasp.
-    - inverse dynamics decodes the s=4 actions between two planned latents.
-    - batch 64 with lr 1e-3 -> 1e-4: on this CPU the cost per window is linear in batch size,
-      so small batches buy more updates for the same wall time.
-    - the goal token sees only the cube part of s_g (dims 19:28): OGBench's evaluation goals carry
-      a random arm pose, and a model conditioned on it chased that pose instead of the cube
-      (issue 6). Success is judged on the cube alone. The paper preset keeps the full state.
-    - planning: B=256 candidates (a call stays near 100 ms on 2 cores), replan every
+    Every deviation from the paper, and where it comes from ("measured" = this repository's
+    benchmarks and data/experiments.md; "lead" = the prototype measurements of issue 6):
+    - widths: d=32, conv 64->128, width 128, 2 blocks (0.52M parameters against 6.5M); measured:
+      a batch-64 step costs ~0.4 s on one core, the paper preset ~15 s per batch-512 step on two.
+    - temporal stride s=4 (the paper plans every env step): H=24 future latents cover 96 env
+      steps, as far as the evaluation goals lie (80-100 steps), with P_max=4 past latents
+      (16 steps). Lead: an unstrided H=40 model never moved the cube; the strided one lifted it.
+    - the convolution keeps the temporal resolution (strides 1,1), as in the strided lead;
+      measured: strides (2,1) would halve the step cost (README "Performance"), untested for control.
+    - inverse dynamics decodes the s=4 actions between two planned latents (executed open loop).
+    - batch 64 with lr 1e-3 -> 1e-4: lead: on this CPU the cost per window is linear in batch
+      size, so small batches buy more updates for the same wall time.
+    - the goal token sees only the cube part of s_g (dims 19:28). Lead: evaluation goals carry a
+      random arm pose and a full-state model chased that pose instead of the cube. Success is
+      judged on the cube alone. The paper preset keeps the full state.
+    - planning: B=256 candidates (plan latency in README "Performance"), replan after every
       planned transition (N=1 = 4 env steps).
     """
     return PaDConfig(
@@ -129,7 +129,7 @@ def _cpu() -> PaDConfig:
                           conv_channels=(64, 128), conv_strides=(1, 1), width=128, n_blocks=2,
                           n_heads=4, goal_hidden=128, lambda_hidden=128, projector_hidden=128,
                           goal_dims="cube", idm_hidden=256),
-        train=TrainConfig(steps=12_000, batch_size=64, lr=1e-3, lr_min=1e-4, idm_final_steps=2000,
+        train=TrainConfig(steps=8_000, batch_size=64, lr=1e-3, lr_min=1e-4, idm_final_steps=2000,
                           snapshot_every=2000),
         plan=PlanConfig(num_candidates=256, top_k=5, refine_steps=2, replan_every=1),
     )

@@ -13,12 +13,18 @@ def side_by_side(goal_frame: np.ndarray, frame: np.ndarray) -> np.ndarray:
     return np.concatenate([goal_frame, frame], axis=1)
 
 
-def write_mp4(path, frames, fps: int = FPS) -> Path:
-    """Write frames (T, h, w, 3) uint8 to an H.264 mp4 (yuv420p, plays everywhere) with mediapy."""
+def _mediapy():
+    """mediapy, pointed at imageio-ffmpeg's bundled ffmpeg (no system package needed)."""
     import imageio_ffmpeg
     import mediapy
 
-    mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())  # a bundled ffmpeg: no system package needed
+    mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())
+    return mediapy
+
+
+def write_mp4(path, frames, fps: int = FPS) -> Path:
+    """Write frames (T, h, w, 3) uint8 to an H.264 mp4 (yuv420p, plays everywhere) with mediapy."""
+    mediapy = _mediapy()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     mediapy.write_video(path, np.asarray(frames), fps=fps)
@@ -38,7 +44,6 @@ def read_mp4(path) -> np.ndarray:
 
 def show(frames_or_path, fps: int = FPS, width: int = 480) -> None:
     """Show a video inline in a notebook (frames or an mp4 path)."""
-    import mediapy
-
+    mediapy = _mediapy()
     frames = read_mp4(frames_or_path) if isinstance(frames_or_path, (str, Path)) else frames_or_path
     mediapy.show_video(frames, fps=fps, width=width)

@@ -1,0 +1,46 @@
+"""The learning-curve harness: its offline signals and its scene restore are real."""
+import math
+
+import numpy as np
+
+from pad_mini import data
+from pad_mini.agent import load_batch_agent
+from pad_mini.curve import offline_metrics, pick_scenes, run_scenes
+
+
+def test_offline_metrics_are_finite_and_in_range(tiny_checkpoint, small_dataset):
+    m = offline_metrics(tiny_checkpoint[0], small_dataset, n=64)
+    assert all(math.isfinite(v) for v in m.values())
+    assert 0 <= m["rank_true_below_mismatched"] <= 1 and m["copy_error"] > 0
+
+
+def test_scene_restore_reproduces_the_dataset_state(small_dataset):
+    import mujoco
+
+    from pad_mini.envs import make_collection_env
+
+    ds = data.load(small_dataset)
+    with np.load(small_dataset) as f:
+        qpos, qvel = f["qpos"][123], f["qvel"][123]
+    env = make_collection_env()
+    env.reset(seed=0)
+    u = env.unwrapped
+    u._data.qpos[:], u._data.qvel[:] = qpos, qvel
+    mujoco.mj_forward(u._model, u._data)
+    mujoco.mj_rnePostConstraint(u._model, u._data)
+    # the 28-d observation is rebuilt from the restored simulator state (to 1 mm: the effector
+    # reading lags the joints by a substep in the recorded data)
+    # reading lags the joints by a substep in the recorded data); gripper contact (dim 18) is a
+    # force that depends on the actuator command, which qpos/qvel do not hold: it settles in a step
+    keep = np.r_[0:18, 19:28]
+    np.testing.assert_allclose(u.compute_observation()[keep], ds["observations"][123][keep], atol=1e-2)
+
+
+def test_subgoal_scenes_run(tiny_checkpoint, small_dataset):
+    ds = data.load(small_dataset)
+    ds["path"] = str(small_dataset)
+    rows = pick_scenes(ds, 20, 2)
+    obs = ds["observations"]
+    assert (np.linalg.norm(obs[rows + 20, 19:22] - obs[rows, 19:22], axis=1) > 0.4).all()
+    r = run_scenes(load_batch_agent(tiny_checkpoint[0], num_candidates=8), ds, rows, 20)
+    assert 0 <= r["reached"] <= 1 and r["effector_distance_ratio"] > 0
