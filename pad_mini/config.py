@@ -120,8 +120,9 @@ def _cpu() -> PaDConfig:
     - the goal token sees only the cube part of s_g (dims 19:28). Lead: evaluation goals carry a
       random arm pose and a full-state model chased that pose instead of the cube. Success is
       judged on the cube alone. The paper preset keeps the full state.
-    - planning: B=256 candidates (plan latency in README "Performance"), replan after every
-      planned transition (N=1 = 4 env steps).
+    - planning: B=64 candidates (measured: a call costs ~2 ms per candidate on one core, so the
+      paper's B=768 would take ~1.5 s and B=256 ~0.5 s; README "Performance"), replan after
+      every planned transition (N=1 = 4 env steps).
     """
     return PaDConfig(
         name="cpu",
@@ -131,7 +132,7 @@ def _cpu() -> PaDConfig:
                           goal_dims="cube", idm_hidden=256),
         train=TrainConfig(steps=8_000, batch_size=64, lr=1e-3, lr_min=1e-4, idm_final_steps=2000,
                           snapshot_every=2000),
-        plan=PlanConfig(num_candidates=256, top_k=5, refine_steps=2, replan_every=1),
+        plan=PlanConfig(num_candidates=64, top_k=5, refine_steps=2, replan_every=1),
     )
 
 

@@ -115,18 +115,18 @@ def run_scenes(agent: BatchAgent, ds: dict, rows, k: int) -> dict:
     return dict(reached=float(np.mean(best <= REACH)), effector_distance_ratio=float(np.mean(eff / eff0)))
 
 
-def curve_point(path, val_ds, episodes: int, scenes: int, seed: int = 0) -> dict:
+def curve_point(path, val_ds, episodes: int, scenes: int, seed: int = 0, num_candidates=None) -> dict:
     from .evaluate import evaluate
 
     ck = torch.load(path, map_location="cpu", weights_only=False)
     row = dict(checkpoint=str(path), step=ck["step"], train_wall_time_s=ck["wall_time_s"])
     t0 = time.time()
     row.update(offline_metrics(path, val_ds, seed=seed))
-    agent = load_batch_agent(path, "cpu", seed)
+    agent = load_batch_agent(path, "cpu", seed, num_candidates=num_candidates)
     for k in (20, 40, 80):
         rows = pick_scenes(val_ds, k, scenes, seed)
         row[f"subgoal_k{k}"] = run_scenes(agent, val_ds, rows, k)
-    res = evaluate(path, episodes=episodes, seed=seed, progress=False, device="cpu")
+    res = evaluate(path, episodes=episodes, seed=seed, progress=False, device="cpu", num_candidates=num_candidates)
     row.update(success=res["overall_success"],
                success_per_task={k: v["success_rate"] for k, v in res["per_task"].items()},
                lift_rate=float(np.mean([v["lift_rate"] for v in res["per_task"].values()])),
@@ -175,6 +175,7 @@ def main(argv=None) -> int:
     ap.add_argument("--episodes", type=int, default=4, help="evaluation episodes per task")
     ap.add_argument("--scenes", type=int, default=6, help="subgoal scenes per k")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--num-candidates", type=int, default=None, help="planner B (default: the checkpoint's)")
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--out", required=True, type=Path)
     ap.add_argument("--plot", type=Path, default=None)
@@ -194,7 +195,7 @@ def main(argv=None) -> int:
     for p in paths:
         key = str(p)
         if key not in done or p == args.run:
-            done[key] = curve_point(p, val, args.episodes, args.scenes, args.seed)
+            done[key] = curve_point(p, val, args.episodes, args.scenes, args.seed, args.num_candidates)
             print(json.dumps({k: v for k, v in done[key].items() if k != "success_per_task"}), flush=True)
         rows.append(done[key])
         args.out.parent.mkdir(parents=True, exist_ok=True)

@@ -180,7 +180,9 @@ def main(argv=None) -> int:
         return 2
     res["command"] = "python -m pad_mini.evaluate " + " ".join(argv if argv is not None else sys.argv[1:])
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(res, indent=1))
+    tmp = args.out.with_name(args.out.name + ".tmp")
+    tmp.write_text(json.dumps(res, indent=1))
+    tmp.replace(args.out)  # atomic: a killed run never leaves a truncated result
     rates = " ".join(f"t{k}={v['success_rate']:.2f}" for k, v in res["per_task"].items())
     print(f"overall success {res['overall_success']:.3f} ({rates}); plan call {res['plan_call_ms']:.0f} ms; "
           f"{res['wall_time_s'] / 60:.1f} min; wrote {args.out}")

@@ -54,7 +54,7 @@ def pad_loss(model: PaD, norm: Normalizer, w: Windows, gen: torch.Generator, ste
             zT = ref.latents[-1].detach()
             e_ref = model.energy(zT, z_past, goal, lam)
             e_clean = model.energy(z_clean, z_past, goal, lam)
-            stats["energy_gap"] = (e_ref - e_clean).mean().item()     # > 0: clean is lower, as it should be
+            stats["energy_gap"] = (e_ref - e_clean).mean().item()     # E(z^T) - E(z_clean); the loss does not constrain its sign
             stats["loss_identity"] = F.smooth_l1_loss(z0, z_clean).item()  # returning z0 unchanged
     return loss, stats, z_past.detach(), z_clean
 

@@ -96,6 +96,7 @@ def main():
     ap.add_argument("--presets", nargs="+", default=["cpu", "paper"])
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--reps", type=int, default=5)
+    ap.add_argument("--variants", action="store_true", help="also time cheaper variants of the cpu preset")
     a = ap.parse_args()
     if a.threads:
         torch.set_num_threads(a.threads)
@@ -118,6 +119,20 @@ def main():
               f"second-order T=1 step / feed-forward step = {t_so1 / t_fo:.2f}x; "
               f"{flops / t2 / 1e9:.2f} GFLOP/s = {flops / t2 / peak:.0%} of matmul; "
               f"{flops / B / 1e6:.1f} MFLOP per window")
+    if a.variants:
+        from dataclasses import replace
+
+        base = preset("cpu")
+        variants = {"cpu": {}, "mlp_ratio 2": dict(mlp_ratio=2), "conv strides (2,1)": dict(conv_strides=(2, 1)),
+                    "width 96": dict(width=96, conv_channels=(64, 96), goal_hidden=96, lambda_hidden=96)}
+        for name, kw in variants.items():
+            cfg = replace(base, model=replace(base.model, **kw))
+            model = PaD(cfg)
+            opt = torch.optim.AdamW(model.parameters(), lr=1e-4)
+            g = torch.Generator().manual_seed(0)
+            batch = fake_batch(cfg, cfg.train.batch_size, g)
+            t = timeit(lambda: step(model, opt, batch, cfg.train.refine_steps, g), a.reps)
+            print(f"variant {name:20s}: {t:.3f} s per batch-{cfg.train.batch_size} step, {model.num_parameters():,} parameters")
 
 
 if __name__ == "__main__":
