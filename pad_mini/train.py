@@ -136,11 +136,14 @@ class Trainer:
     def train_step(self, with_stats: bool = False) -> dict:
         self.model.train()
         w = self.sampler.sample(self.cfg.train.batch_size, self.gen)
-        loss, stats, z_past, z_clean = pad_loss(self.model, self.norm, w, self.gen, self.cfg.train.refine_steps,
-                                                self.device, with_stats)
+        where = f"at step {self.step + 1}; the last good checkpoint is {self.out} (step <= {self.step})"
+        try:
+            loss, stats, z_past, z_clean = pad_loss(self.model, self.norm, w, self.gen, self.cfg.train.refine_steps,
+                                                    self.device, with_stats)
+        except FloatingPointError as e:  # a non-finite inner gradient (refine_step)
+            raise FloatingPointError(f"{e} {where}") from None
         if not torch.isfinite(loss):
-            raise FloatingPointError(f"non-finite loss {loss.item()} at step {self.step + 1}; "
-                                     f"the last good checkpoint is {self.out} (step <= {self.step})")
+            raise FloatingPointError(f"non-finite loss {loss.item()} {where}")
         self.opt.zero_grad(set_to_none=True)
         loss.backward()
         gnorm = torch.nn.utils.clip_grad_norm_(self.model.parameters(), self.cfg.train.grad_clip)

@@ -113,7 +113,7 @@ def test_planning_step_keeps_no_graph():
     assert not z1.requires_grad and not e.requires_grad and z1.shape == z.shape
 
 
-def test_same_refinement_function_in_training_and_planning(monkeypatch, tiny_checkpoint):
+def test_same_refinement_function_in_training_and_planning(monkeypatch, tiny_checkpoint, small_dataset, tmp_path):
     assert pad_mini.train.refine is pad_mini.refine.refine is pad_mini.planner.refine
     calls = []
     original = pad_mini.refine.refine_step
@@ -123,7 +123,7 @@ def test_same_refinement_function_in_training_and_planning(monkeypatch, tiny_che
         return original(model, z, zp, goal, lam, create_graph)
 
     monkeypatch.setattr(pad_mini.refine, "refine_step", counting)
-    _, tr = tiny_checkpoint
+    tr = pad_mini.train.Trainer(preset("tiny"), small_dataset, tmp_path / "t.pt")  # not the shared fixture's
     tr.train_step()
     from pad_mini.agent import load_batch_agent
 

@@ -107,8 +107,8 @@ def test_nan_loss_stops_with_the_step_and_keeps_the_checkpoint(small_dataset, tm
     tr = Trainer(cfg, small_dataset, tmp_path / "n.pt")
     tr.run(stop_at=5, progress=False)
     before = (tmp_path / "n.pt").read_bytes()
-    with torch.no_grad():
-        tr.model.energy.head.bias.fill_(float("nan"))
+    with torch.no_grad():  # a NaN in the projector makes the refined latents, hence the loss, NaN
+        tr.model.projector.net[-1].bias.fill_(float("nan"))
     with pytest.raises(FloatingPointError, match="step 6"):
         tr.run(progress=False)
     assert (tmp_path / "n.pt").read_bytes() == before
