@@ -60,8 +60,9 @@ class BatchAgent:
             self.plan_time_s += time.perf_counter() - t0
             self.plan_calls += 1
             self.last_plan = plan
+            n_act = self.planner.cfg.act_steps or plan.actions.shape[1]                # env steps before replanning
             for j, i in enumerate(need):
-                self.queue[i].extend(plan.actions[j].numpy())
+                self.queue[i].extend(plan.actions[j, :n_act].numpy())
         out = np.zeros((E, self.planner.model.cfg.action_dim), dtype=np.float32)
         for i in np.flatnonzero(active):
             out[i] = self.queue[i].popleft()
@@ -101,7 +102,7 @@ class Agent:
 
 
 def load_batch_agent(path, device=None, seed: int = 0, **planner_overrides) -> BatchAgent:
-    """A BatchAgent from a checkpoint; overrides: num_candidates, top_k, refine_steps, replan_every."""
+    """A BatchAgent from a checkpoint; overrides: num_candidates, top_k, refine_steps, replan_every, act_steps."""
     cfg, model, idm, norm, _ = load_models(path, device)
     known = set(cfg.plan.__dataclass_fields__)
     bad = set(planner_overrides) - known

@@ -1382,3 +1382,45 @@ def plot_training_logs(logs: dict):
         ax.legend(fontsize=7)
     fig.tight_layout()
     return fig
+
+
+# ---------------------------------------------------------------------------------------------
+# Success against training time (issue: compute gap): the full-protocol results of every cpu run
+# ---------------------------------------------------------------------------------------------
+def protocol_runs(kind: str) -> list[dict]:
+    """Every ``data/results/pad_cpu_cube-single-<kind>-<run>.json`` measured with the full protocol
+    (5 tasks x 20 episodes, seed 0), sorted by training time; each gets ``name`` and ``idm``.
+    The shipped result (no ``-<run>`` suffix) is a copy of one of them and is not counted twice."""
+    runs = []
+    for path in sorted(RESULTS_DIR.glob(f"{main_name(kind)}-*.json")):
+        res = load_result(path.stem)
+        if not res or res.get("episodes_per_task") != 20 or res.get("seed") != 0 or len(res.get("tasks", [])) != 5:
+            continue
+        if res.get("train_wall_time_s") is None:
+            continue
+        res = dict(res, name=path.stem, idm=res["config"]["train"].get("idm_latents", "encoded"))
+        runs.append(res)
+    return sorted(runs, key=lambda r: (r["train_wall_time_s"], r["idm"]))
+
+
+def plot_success_vs_training_time(ax=None):
+    """Full-protocol success of the cpu runs against training wall time, beside the published numbers."""
+    import matplotlib.pyplot as plt
+
+    ax = ax or plt.subplots(figsize=(7.5, 4.2))[1]
+    colors = {"play": "C0", "noisy": "C1"}
+    for kind in KINDS:
+        runs = protocol_runs(kind)
+        for idm, marker, ls in (("encoded", "o", "-"), ("refined", "s", "--")):
+            rr = [r for r in runs if r["idm"] == idm]
+            if rr:
+                ax.plot([r["train_wall_time_s"] / 60 for r in rr], [100 * r["overall_success"] for r in rr],
+                        marker=marker, ls=ls, c=colors[kind], ms=7,
+                        label=f"ours, {kind}, g on {idm} latents")
+        ax.axhline(PUBLISHED_SUCCESS[kind]["PaD"][-1, 0], c=colors[kind], ls=":", lw=1.2,
+                   label=f"PaD-{kind}, paper, 9 GPU-hours (published)")
+    ax.axhline(PUBLISHED_SUCCESS["play"]["GCIQL"][-1, 0], c="k", ls="-.", lw=1, label="GCIQL on play (published)")
+    ax.set(xlabel="training wall time on one CPU core (min)", ylabel="success, 5 tasks x 20 episodes (%)",
+           ylim=(0, 100), title="cpu preset: success against training time")
+    ax.legend(fontsize=7.5, loc="lower right")
+    return ax

@@ -55,6 +55,8 @@ class TrainConfig:
     refine_steps: int = 2             # T (App. B)
     idm_lr: float = 3e-4              # inverse dynamics: its own Adam, detached latents
     idm_final_steps: int = 0          # extra g-only steps on the final frozen encoder
+    idm_latents: str = "encoded"      # g's inputs in those steps: 'encoded' f(s_t), f(s_t+s) (Sec. 4.5), or
+                                      # 'refined': also (f(s_t), first latent of a plan refined from noise)
     obs_std_floor: float = 0.05       # normalisation: std floored (joint 5 is almost constant)
     log_every: int = 50               # steps between log lines
     checkpoint_minutes: float = 5.0   # wall-clock minutes between checkpoints
@@ -69,6 +71,8 @@ class PlanConfig:
     top_k: int = 5                    # K (Sec. 5)
     refine_steps: int = 2             # T, same as training (Sec. 5)
     replan_every: int = 1             # N planned transitions executed before replanning (Sec. 5)
+    act_steps: int = 0                # env actions executed before replanning; 0: all N*s decoded ones.
+                                      # With s > 1, 1 replans every env step (the paper's N=1 at s=1)
 
 
 @dataclass
@@ -104,6 +108,11 @@ def _paper() -> PaDConfig:
 
 def _cpu() -> PaDConfig:
     """The preset a 2-core laptop trains in about an hour (8K updates of batch 64 on one core).
+
+    One run of it is one cosine cycle. The shipped checkpoints are this preset continued for more
+    cycles with ``--resume --steps`` (``data/logs/continue_cpu.sh``: each adds 8K updates, 5e-4 -> 1e-4)
+    and g fine-tuned as ``idm_latents`` says; measured in data/experiments.md (E3-E5): success on
+    play went 5 % -> 33 % from 8K to 16K updates.
 
     Every deviation from the paper, and where it comes from ("measured" = this repository's
     benchmarks and data/experiments.md; "lead" = the prototype measurements of issue 6):

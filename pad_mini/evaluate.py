@@ -164,6 +164,8 @@ def main(argv=None) -> int:
     ap.add_argument("--top-k", type=int, default=None)
     ap.add_argument("--refine-steps", type=int, default=None)
     ap.add_argument("--replan-every", type=int, default=None)
+    ap.add_argument("--act-steps", type=int, default=None,
+                    help="env actions executed per plan (default: all N*s decoded; 1: replan every env step)")
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--out", required=True, type=Path)
     args = ap.parse_args(argv)
@@ -174,7 +176,8 @@ def main(argv=None) -> int:
     try:
         res = evaluate(args.checkpoint, args.episodes, args.tasks, args.seed, args.video_dir, args.env,
                        args.envs, num_candidates=args.num_candidates, top_k=args.top_k,
-                       refine_steps=args.refine_steps, replan_every=args.replan_every)
+                       refine_steps=args.refine_steps, replan_every=args.replan_every,
+                       act_steps=args.act_steps)
     except (FileNotFoundError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

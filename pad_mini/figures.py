@@ -6,6 +6,7 @@ Writes, each only when what it needs is there (otherwise it prints why it skippe
 
     training_curves.png      data/checkpoints/pad_cpu_cube-single-{play,noisy}.log.jsonl
     success_per_task.png     data/results/pad_cpu_cube-single-{play,noisy}.json against the paper
+    success_vs_training_time.png  every full-protocol data/results/pad_cpu_cube-single-*.json
     episode_lengths.png      the same results (paper Fig. 6)
     replanning_interval.png  data/results/ablation_N*_{play,noisy}.json (paper Fig. 7)
     rollout_strip.png        one closed-loop episode of the shipped play checkpoint, rendered (~1 min)
@@ -47,6 +48,18 @@ def fig_success():
     an.plot_success_bars(results, ax=ax)
     fig.tight_layout()
     return fig, ", ".join(results)
+
+
+def fig_success_vs_time():
+    import matplotlib.pyplot as plt
+
+    n = sum(len(an.protocol_runs(k)) for k in an.KINDS)
+    if not n:
+        return None, "no full-protocol data/results/pad_cpu_cube-single-*.json yet"
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    an.plot_success_vs_training_time(ax=ax)
+    fig.tight_layout()
+    return fig, f"{n} full-protocol result(s)"
 
 
 def fig_lengths():
@@ -109,6 +122,7 @@ def main(argv=None) -> int:
 
     an.style()
     makers = [("training_curves.png", fig_training_curves), ("success_per_task.png", fig_success),
+              ("success_vs_training_time.png", fig_success_vs_time),
               ("episode_lengths.png", fig_lengths), ("replanning_interval.png", fig_replan)]
     if not args.no_rollout:
         makers.append(("rollout_strip.png", lambda: fig_rollout(args.task)))

@@ -66,6 +66,21 @@ def idm_loss(idm: InverseDynamics, z_past, z_clean, actions):
     return F.mse_loss(pred, actions)
 
 
+def idm_refined_loss(model: PaD, idm: InverseDynamics, z_past, goal, lam, actions, steps: int,
+                     gen: torch.Generator):
+    """g on what it decodes in closed loop: (f(s_t), the first latent of a plan refined from noise).
+
+    The plan is Alg. 2's (z^0 ~ N(0, I), T refinement steps, no second order) with the window's
+    hindsight goal and lambda; the target is the s recorded actions after s_t. A cpu-preset option
+    (``TrainConfig.idm_latents = 'refined'``); the paper trains g on encoded latents only (Sec. 4.5).
+    """
+    B, H, D = z_past.shape[0], model.cfg.horizon, model.cfg.latent_dim
+    z0 = torch.randn(B, H, D, generator=gen).to(z_past)                          # (B, H, D) Alg. 2, line 2
+    z_plan = refine(model, z0, z_past, goal, lam, steps, create_graph=False).latents[-1]  # (B, H, D)
+    pred = idm(z_past[:, -1].detach(), z_plan[:, 0].detach())                    # (B, s, A)
+    return F.mse_loss(pred, actions[:, 0])
+
+
 def make_optimizers(model: PaD, idm: InverseDynamics, cfg: PaDConfig):
     """AdamW; eta, biases and norm gains in a group without weight decay; cosine schedule (App. B)."""
     decay, no_decay = [], []
@@ -128,9 +143,41 @@ class Trainer:
         # the log keeps only what the checkpoint has seen, so a resumed log has no duplicates
         if self.log_path.exists():
             rows = [json.loads(l) for l in self.log_path.read_text().splitlines() if l.strip()]
-            self.log_path.write_text("".join(json.dumps(r) + "\n" for r in rows
-                                             if r.get("step", 0) <= self.step and r.get("phase") == "pad"
-                                             or r.get("phase") == "idm" and r.get("step", 0) <= self.idm_step))
+            self.log_path.write_text("".join(json.dumps(r) + "\n" for r in rows if self._seen(r)))
+        if self.cfg.train.steps > ck["config"]["train"]["steps"] and self.step >= ck["config"]["train"]["steps"]:
+            self._extend(ck["config"]["train"]["steps"])
+
+    def _seen(self, row: dict) -> bool:
+        """Whether the loaded checkpoint has seen a log row (pad rows by step, idm rows by the pad step
+        they followed: a run extended past its first schedule fine-tunes g again)."""
+        if row.get("phase") == "pad":
+            return row["step"] <= self.step
+        if row.get("phase") == "idm":
+            return row.get("after_step", self.step) < self.step or row["step"] <= self.idm_step
+        return row.get("step", 0) <= self.step
+
+    def _extend(self, old_steps: int) -> None:
+        """A finished run continued to more steps (``--resume --steps N``): a second cosine cycle from
+        ``cfg.train.lr`` to ``lr_min`` over the added steps (a warm restart), then g is fine-tuned
+        again on the final encoder."""
+        tc = self.cfg.train
+        for g in self.opt.param_groups:
+            g["lr"] = g["initial_lr"] = tc.lr
+        self.sched = torch.optim.lr_scheduler.CosineAnnealingLR(self.opt, T_max=tc.steps - self.step,
+                                                                eta_min=tc.lr_min)
+        self.restart_idm()
+        self._log({"phase": "extend", "step": self.step, "from_steps": old_steps, "to_steps": tc.steps,
+                   "lr": tc.lr, "lr_min": tc.lr_min})
+
+    def restart_idm(self) -> None:
+        """Fine-tune g again at the end of ``run()``; earlier g rows stay in the log, marked as such."""
+        self.idm_step = 0
+        if self.log_path.exists():
+            rows = [json.loads(l) for l in self.log_path.read_text().splitlines() if l.strip()]
+            for r in rows:
+                if r.get("phase") == "idm":
+                    r.setdefault("after_step", self.step)
+            self.log_path.write_text("".join(json.dumps(r) + "\n" for r in rows))
 
     # -- one update ----------------------------------------------------------------------
     def train_step(self, with_stats: bool = False) -> dict:
@@ -160,11 +207,19 @@ class Trainer:
         return stats
 
     def idm_finetune_step(self) -> float:
-        """g alone on the final, frozen encoder's latents."""
+        """g alone on the final, frozen encoder's latents (and, with ``idm_latents='refined'``, on
+        the first transition of plans refined from noise: the sum of both losses)."""
         w = self.sampler.sample(self.cfg.train.batch_size, self.gen)
+        self.model.eval()
         with torch.no_grad():
-            z_past, z_clean, _, _ = encode_windows(self.model, self.norm, w, self.device)
-        l = idm_loss(self.idm, z_past, z_clean, w.actions.to(self.device))
+            z_past, z_clean, goal, lam = encode_windows(self.model, self.norm, w, self.device)
+        actions = w.actions.to(self.device)
+        l = idm_loss(self.idm, z_past, z_clean, actions)
+        if self.cfg.train.idm_latents == "refined":
+            l = l + idm_refined_loss(self.model, self.idm, z_past, goal, lam, actions,
+                                     self.cfg.train.refine_steps, self.gen)
+        elif self.cfg.train.idm_latents != "encoded":
+            raise ValueError(f"idm_latents must be 'encoded' or 'refined', not {self.cfg.train.idm_latents!r}")
         self.idm_opt.zero_grad(set_to_none=True)
         l.backward()
         self.idm_opt.step()
@@ -214,7 +269,7 @@ class Trainer:
             for _ in tqdm(range(self.idm_step, tc.idm_final_steps), desc="inverse dynamics", disable=not progress):
                 l = self.idm_finetune_step()
                 if self.idm_step % tc.log_every == 0 or self.idm_step == tc.idm_final_steps:
-                    self._log({"phase": "idm", "step": self.idm_step, "idm_loss": l})
+                    self._log({"phase": "idm", "step": self.idm_step, "after_step": self.step, "idm_loss": l})
         self.wall += time.time() - t0
         self.save()
 
@@ -228,6 +283,32 @@ def train(cfg: PaDConfig, dataset, out, seed: int = 0, resume: bool = False, dev
     elif Path(out).exists():
         raise FileExistsError(f"{out} exists: pass resume=True (--resume) to continue it, or choose a new out")
     tr.run(stop_at=stop_at, progress=progress, callback=callback)
+    return tr
+
+
+def finetune_idm(src, dataset, out, latents: str = "refined", steps: int = 2000, seed: int = 0, device=None,
+                 progress: bool = True) -> Trainer:
+    """A trained run's g fine-tuned again (f, E, p frozen), written to a new ``out`` with src's log.
+
+    ``python -m pad_mini.train --dataset D --idm-from SRC.pt --idm-latents refined --out NEW.pt``
+    """
+    import shutil
+
+    src, out = Path(src), Path(out)
+    if out.exists():
+        raise FileExistsError(f"{out} exists: choose a new --out (the source {src} is never overwritten)")
+    if latents not in ("encoded", "refined"):
+        raise ValueError(f"idm latents must be 'encoded' or 'refined', not {latents!r}")
+    cfg = PaDConfig.from_dict(load_raw(src, map_location="cpu")["config"])
+    cfg = replace(cfg, train=replace(cfg.train, idm_latents=latents, idm_final_steps=steps))
+    tr = Trainer(cfg, dataset, out, seed, device)
+    if src.with_suffix(".log.jsonl").exists():
+        shutil.copyfile(src.with_suffix(".log.jsonl"), tr.log_path)
+    tr.load(src)
+    if tr.step < cfg.train.steps:
+        raise ValueError(f"{src} stopped at step {tr.step} of {cfg.train.steps}: finish it with --resume first")
+    tr.restart_idm()
+    tr.run(progress=progress)
     return tr
 
 
@@ -246,6 +327,10 @@ def main(argv=None) -> int:
     ap.add_argument("--stop-at", type=int, default=None, help="stop (with a checkpoint) at this step")
     ap.add_argument("--threads", type=int, default=None, help="torch CPU threads")
     ap.add_argument("--device", default=None)
+    ap.add_argument("--idm-from", type=Path, default=None,
+                    help="only fine-tune the inverse dynamics of this finished run, into --out")
+    ap.add_argument("--idm-latents", choices=["encoded", "refined"], default="refined")
+    ap.add_argument("--idm-steps", type=int, default=2000)
     args = ap.parse_args(argv)
     if args.threads:
         torch.set_num_threads(args.threads)
@@ -258,7 +343,11 @@ def main(argv=None) -> int:
         m_over["use_projector"] = False
     cfg = replace(cfg, train=replace(cfg.train, **tr_over), model=replace(cfg.model, **m_over))
     try:
-        tr = train(cfg, args.dataset, args.out, args.seed, args.resume, args.device, args.stop_at)
+        if args.idm_from is not None:
+            tr = finetune_idm(args.idm_from, args.dataset, args.out, args.idm_latents, args.idm_steps,
+                              args.seed, args.device)
+        else:
+            tr = train(cfg, args.dataset, args.out, args.seed, args.resume, args.device, args.stop_at)
     except (FileNotFoundError, FileExistsError, ValueError, FloatingPointError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -44,3 +44,33 @@ def test_subgoal_scenes_run(tiny_checkpoint, small_dataset):
     assert (np.linalg.norm(obs[rows + 20, 19:22] - obs[rows, 19:22], axis=1) > 0.4).all()
     r = run_scenes(load_batch_agent(tiny_checkpoint[0], num_candidates=8), ds, rows, 20)
     assert 0 <= r["reached"] <= 1 and r["effector_distance_ratio"] > 0
+
+
+def test_success_against_training_time_reads_only_full_protocol_results(tmp_path, monkeypatch):
+    """The README's success-vs-time figure: full-protocol results only, ordered by training time."""
+    import json
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from pad_mini import analysis as an
+
+    def result(name, minutes, success, episodes=20, idm=None):
+        train = {"steps": 8000} if idm is None else {"steps": 8000, "idm_latents": idm}
+        (tmp_path / f"{name}.json").write_text(json.dumps(dict(
+            episodes_per_task=episodes, seed=0, tasks=[1, 2, 3, 4, 5], overall_success=success,
+            train_wall_time_s=60 * minutes, config={"train": train})))
+
+    result("pad_cpu_cube-single-play-16k", 120, 0.3)
+    result("pad_cpu_cube-single-play-8k", 60, 0.05)
+    result("pad_cpu_cube-single-play", 123, 0.4, idm="refined")        # the shipped copy: not twice
+    result("pad_cpu_cube-single-play-16k-idmref", 123, 0.4, idm="refined")
+    result("pad_cpu_cube-single-play-lever", 120, 0.9, episodes=4)   # not the protocol: left out
+    monkeypatch.setattr(an, "RESULTS_DIR", tmp_path)
+    runs = an.protocol_runs("play")
+    assert [r["name"] for r in runs] == ["pad_cpu_cube-single-play-8k", "pad_cpu_cube-single-play-16k",
+                                         "pad_cpu_cube-single-play-16k-idmref"]
+    assert [r["idm"] for r in runs] == ["encoded", "encoded", "refined"]
+    assert an.protocol_runs("noisy") == []
+    ax = an.plot_success_vs_training_time()
+    assert len(ax.lines) >= 2 and ax.get_xlabel().startswith("training wall time")

@@ -61,6 +61,21 @@ def test_agent_api(tiny_checkpoint):
         Agent.from_checkpoint(tiny_checkpoint[0], beam_width=3)
 
 
+def test_act_steps_replans_every_env_step(tiny_checkpoint):
+    """act_steps=1: one plan per env step, each executing the first decoded action of its chunk."""
+    from pad_mini.envs import make_eval_env
+
+    agent = Agent.from_checkpoint(tiny_checkpoint[0], seed=0, num_candidates=8, act_steps=1)
+    env = make_eval_env("cube-single-play-v0")
+    obs, info = env.reset(seed=0, options=dict(task_id=2))
+    agent.reset(info["goal"])
+    for _ in range(5):
+        a = agent.act(obs)
+        assert np.allclose(a, agent.last_plan.actions[0, 0].numpy())
+        obs, *_ = env.step(a)
+    assert agent._agent.plan_calls == 5
+
+
 def test_same_seed_same_episodes(tiny_checkpoint):
     runs = []
     for _ in range(2):

@@ -10,7 +10,7 @@ from pad_mini.checkpoint import load_models, load_raw
 from pad_mini.config import preset
 from pad_mini.refine import refine
 from pad_mini.relabel import corrupt
-from pad_mini.train import encode_windows, main, train
+from pad_mini.train import encode_windows, finetune_idm, main, train
 
 
 def test_a_few_hundred_steps_learn_to_denoise_and_rank(tiny_checkpoint):
@@ -112,3 +112,45 @@ def test_nan_loss_stops_with_the_step_and_keeps_the_checkpoint(small_dataset, tm
     with pytest.raises(FloatingPointError, match="step 6"):
         tr.run(progress=False)
     assert (tmp_path / "n.pt").read_bytes() == before
+
+
+def _log(path):
+    return [json.loads(l) for l in path.with_suffix(".log.jsonl").read_text().splitlines()]
+
+
+def test_a_finished_run_extends_with_a_second_cosine_cycle(small_dataset, tmp_path):
+    """--resume --steps N past the end: a warm restart to lr_min over the added steps, g fine-tuned again."""
+    cfg = preset("tiny")
+    cfg = replace(cfg, train=replace(cfg.train, steps=20, log_every=10, idm_final_steps=10))
+    out = tmp_path / "run.pt"
+    train(cfg, small_dataset, out, progress=False)
+    longer = replace(cfg, train=replace(cfg.train, steps=40, lr=5e-4))
+    tr = train(longer, small_dataset, out, progress=False, resume=True)
+    assert tr.step == 40 and tr.idm_step == 10
+    rows = _log(out)
+    ext = [r for r in rows if r["phase"] == "extend"]
+    assert len(ext) == 1 and ext[0]["step"] == 20 and ext[0]["to_steps"] == 40
+    pad = [r for r in rows if r["phase"] == "pad"]
+    assert [r["step"] for r in pad] == [10, 20, 30, 40]
+    assert pad[2]["lr"] < 5e-4 and abs(pad[3]["lr"] - cfg.train.lr_min) < 1e-9
+    assert pad[1]["lr"] == pytest.approx(cfg.train.lr_min)       # the first cycle had ended
+    idm = [r for r in rows if r["phase"] == "idm"]
+    assert sorted({r["after_step"] for r in idm}) == [20, 40]     # both fine-tunes are in the log
+
+
+def test_idm_finetune_on_refined_latents(tiny_checkpoint, small_dataset, tmp_path):
+    """g fine-tuned on plans refined from noise, into a new file; f, E, p untouched, source kept."""
+    src, _ = tiny_checkpoint
+    before = src.read_bytes()
+    out = tmp_path / "refined.pt"
+    tr = finetune_idm(src, small_dataset, out, latents="refined", steps=20, progress=False)
+    assert src.read_bytes() == before
+    _, model_a, idm_a, _, _ = load_models(src)
+    cfg, model_b, idm_b, _, _ = load_models(out)
+    assert cfg.train.idm_latents == "refined" and tr.idm_step == 20
+    for a, b in zip(model_a.parameters(), model_b.parameters()):
+        assert torch.equal(a, b)
+    assert any(not torch.equal(a, b) for a, b in zip(idm_a.parameters(), idm_b.parameters()))
+    assert any(r["phase"] == "idm" and r["after_step"] == 300 and r["step"] == 20 for r in _log(out))
+    with pytest.raises(FileExistsError):
+        finetune_idm(src, small_dataset, out, steps=5, progress=False)
