@@ -142,10 +142,13 @@ class Trainer:
         self.step, self.idm_step, self.wall = ck["step"], ck.get("idm_step", 0), ck["wall_time_s"]
         # the log keeps only what the checkpoint has seen, so a resumed log has no duplicates
         if self.log_path.exists():
-            rows = [json.loads(l) for l in self.log_path.read_text().splitlines() if l.strip()]
+            rows = self._read_log()
             self.log_path.write_text("".join(json.dumps(r) + "\n" for r in rows if self._seen(r)))
         if self.cfg.train.steps > ck["config"]["train"]["steps"] and self.step >= ck["config"]["train"]["steps"]:
             self._extend(ck["config"]["train"]["steps"])
+
+    def _read_log(self) -> list[dict]:
+        return [json.loads(l) for l in self.log_path.read_text().splitlines() if l.strip()]
 
     def _seen(self, row: dict) -> bool:
         """Whether the loaded checkpoint has seen a log row (pad rows by step, idm rows by the pad step
@@ -173,7 +176,7 @@ class Trainer:
         """Fine-tune g again at the end of ``run()``; earlier g rows stay in the log, marked as such."""
         self.idm_step = 0
         if self.log_path.exists():
-            rows = [json.loads(l) for l in self.log_path.read_text().splitlines() if l.strip()]
+            rows = self._read_log()
             for r in rows:
                 if r.get("phase") == "idm":
                     r.setdefault("after_step", self.step)
