@@ -57,6 +57,8 @@ class TrainConfig:
     idm_final_steps: int = 0          # extra g-only steps on the final frozen encoder
     idm_latents: str = "encoded"      # g's inputs in those steps: 'encoded' f(s_t), f(s_t+s) (Sec. 4.5), or
                                       # 'refined': also (f(s_t), first latent of a plan refined from noise)
+    idm_loss: str = "mse"             # g's regression loss: 'mse' (conditional mean), or 'l1' (conditional
+                                      # median: robust to the noisy data's 10 % uniform random actions)
     obs_std_floor: float = 0.05       # normalisation: std floored (joint 5 is almost constant)
     log_every: int = 50               # steps between log lines
     checkpoint_minutes: float = 5.0   # wall-clock minutes between checkpoints

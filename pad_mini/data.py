@@ -109,6 +109,24 @@ def _worker(job):
     return {k: np.concatenate([p[k] for p in parts]) for k in SCHEMA}, total
 
 
+BLAS_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def _single_threaded_pool(workers: int):
+    """A spawn pool whose workers each use one BLAS/OpenMP thread (one env per core: a worker's own
+    thread pool would only oversubscribe the cores). Spawned children read these variables at start."""
+    saved = {k: os.environ.get(k) for k in BLAS_THREAD_VARS}
+    os.environ.update({k: "1" for k in BLAS_THREAD_VARS})
+    try:
+        return mp.get_context("spawn").Pool(workers)
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
 def generate(kind: str, episodes: int, seed: int, first_episode: int = 0, workers: int = 1,
              rows: int = EPISODE_ROWS, chunk: int = 5, progress: bool = True):
     """Generate ``episodes`` episodes (indices ``first_episode ...``); return ``(arrays, stats)``."""
@@ -122,7 +140,7 @@ def generate(kind: str, episodes: int, seed: int, first_episode: int = 0, worker
         results = map(_worker, jobs)
         pool = None
     else:
-        pool = mp.get_context("spawn").Pool(workers)
+        pool = _single_threaded_pool(workers)
         results = pool.imap(_worker, jobs)  # ordered: the file does not depend on workers
     try:
         for (arrays, st), job in zip(results, jobs):

@@ -59,15 +59,26 @@ def pad_loss(model: PaD, norm: Normalizer, w: Windows, gen: torch.Generator, ste
     return loss, stats, z_past.detach(), z_clean
 
 
-def idm_loss(idm: InverseDynamics, z_past, z_clean, actions):
+IDM_LOSSES = {"mse": F.mse_loss, "l1": F.l1_loss}
+
+
+def idm_regression(kind: str):
+    """g's regression loss by name (``TrainConfig.idm_loss``): 'mse' fits the conditional mean of the
+    recorded actions, 'l1' their conditional median, which ignores a minority of outlier actions."""
+    if kind not in IDM_LOSSES:
+        raise ValueError(f"idm_loss must be one of {sorted(IDM_LOSSES)}, not {kind!r}")
+    return IDM_LOSSES[kind]
+
+
+def idm_loss(idm: InverseDynamics, z_past, z_clean, actions, kind: str = "mse"):
     """g(z_t, z_{t+1}) -> the s actions between them, on detached latents (no gradient to f)."""
     z = torch.cat([z_past[:, -1:], z_clean], dim=1).detach()            # (B, H+1, D): current, future
     pred = idm(z[:, :-1], z[:, 1:])                                     # (B, H, s, A)
-    return F.mse_loss(pred, actions)
+    return idm_regression(kind)(pred, actions)
 
 
 def idm_refined_loss(model: PaD, idm: InverseDynamics, z_past, goal, lam, actions, steps: int,
-                     gen: torch.Generator):
+                     gen: torch.Generator, kind: str = "mse"):
     """g on what it decodes in closed loop: (f(s_t), the first latent of a plan refined from noise).
 
     The plan is Alg. 2's (z^0 ~ N(0, I), T refinement steps, no second order) with the window's
@@ -78,7 +89,7 @@ def idm_refined_loss(model: PaD, idm: InverseDynamics, z_past, goal, lam, action
     z0 = torch.randn(B, H, D, generator=gen).to(z_past)                          # (B, H, D) Alg. 2, line 2
     z_plan = refine(model, z0, z_past, goal, lam, steps, create_graph=False).latents[-1]  # (B, H, D)
     pred = idm(z_past[:, -1].detach(), z_plan[:, 0].detach())                    # (B, s, A)
-    return F.mse_loss(pred, actions[:, 0])
+    return idm_regression(kind)(pred, actions[:, 0])
 
 
 def make_optimizers(model: PaD, idm: InverseDynamics, cfg: PaDConfig):
@@ -200,7 +211,7 @@ class Trainer:
         self.opt.step()
         self.sched.step()
         # inverse dynamics on the same window's detached latents (Sec. 4.5)
-        l_idm = idm_loss(self.idm, z_past, z_clean, w.actions.to(self.device))
+        l_idm = idm_loss(self.idm, z_past, z_clean, w.actions.to(self.device), self.cfg.train.idm_loss)
         self.idm_opt.zero_grad(set_to_none=True)
         l_idm.backward()
         self.idm_opt.step()
@@ -217,10 +228,11 @@ class Trainer:
         with torch.no_grad():
             z_past, z_clean, goal, lam = encode_windows(self.model, self.norm, w, self.device)
         actions = w.actions.to(self.device)
-        l = idm_loss(self.idm, z_past, z_clean, actions)
+        kind = self.cfg.train.idm_loss
+        l = idm_loss(self.idm, z_past, z_clean, actions, kind)
         if self.cfg.train.idm_latents == "refined":
             l = l + idm_refined_loss(self.model, self.idm, z_past, goal, lam, actions,
-                                     self.cfg.train.refine_steps, self.gen)
+                                     self.cfg.train.refine_steps, self.gen, kind)
         elif self.cfg.train.idm_latents != "encoded":
             raise ValueError(f"idm_latents must be 'encoded' or 'refined', not {self.cfg.train.idm_latents!r}")
         self.idm_opt.zero_grad(set_to_none=True)
@@ -290,7 +302,7 @@ def train(cfg: PaDConfig, dataset, out, seed: int = 0, resume: bool = False, dev
 
 
 def finetune_idm(src, dataset, out, latents: str = "refined", steps: int = 2000, seed: int = 0, device=None,
-                 progress: bool = True) -> Trainer:
+                 progress: bool = True, loss: str = "mse") -> Trainer:
     """A trained run's g fine-tuned again (f, E, p frozen), written to a new ``out`` with src's log.
 
     ``python -m pad_mini.train --dataset D --idm-from SRC.pt --idm-latents refined --out NEW.pt``
@@ -303,7 +315,8 @@ def finetune_idm(src, dataset, out, latents: str = "refined", steps: int = 2000,
     if latents not in ("encoded", "refined"):
         raise ValueError(f"idm latents must be 'encoded' or 'refined', not {latents!r}")
     cfg = PaDConfig.from_dict(load_raw(src, map_location="cpu")["config"])
-    cfg = replace(cfg, train=replace(cfg.train, idm_latents=latents, idm_final_steps=steps))
+    idm_regression(loss)                                           # a clear error before anything is written
+    cfg = replace(cfg, train=replace(cfg.train, idm_latents=latents, idm_final_steps=steps, idm_loss=loss))
     tr = Trainer(cfg, dataset, out, seed, device)
     if src.with_suffix(".log.jsonl").exists():
         shutil.copyfile(src.with_suffix(".log.jsonl"), tr.log_path)
@@ -334,6 +347,8 @@ def main(argv=None) -> int:
                     help="only fine-tune the inverse dynamics of this finished run, into --out")
     ap.add_argument("--idm-latents", choices=["encoded", "refined"], default="refined")
     ap.add_argument("--idm-steps", type=int, default=2000)
+    ap.add_argument("--idm-loss", choices=sorted(IDM_LOSSES), default="mse",
+                    help="g's regression loss with --idm-from: mse (the mean action) or l1 (the median)")
     args = ap.parse_args(argv)
     if args.threads:
         torch.set_num_threads(args.threads)
@@ -348,7 +363,7 @@ def main(argv=None) -> int:
     try:
         if args.idm_from is not None:
             tr = finetune_idm(args.idm_from, args.dataset, args.out, args.idm_latents, args.idm_steps,
-                              args.seed, args.device)
+                              args.seed, args.device, loss=args.idm_loss)
         else:
             tr = train(cfg, args.dataset, args.out, args.seed, args.resume, args.device, args.stop_at)
     except (FileNotFoundError, FileExistsError, ValueError, FloatingPointError) as e:

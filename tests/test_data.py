@@ -70,3 +70,20 @@ def test_bad_files_give_clear_errors(tmp_path):
              actions=np.zeros((5, 5), np.float32), terminals=np.zeros(5))
     with pytest.raises(ValueError, match=r"'observations' has shape \(5, 40\), expected \(N, 28\)"):
         data.load(tmp_path / "dims.npz")
+
+
+def test_generator_workers_run_one_blas_thread_each(monkeypatch):
+    """Each spawned worker simulates one env on one core: its BLAS/OpenMP pools get one thread;
+    the parent's own settings are left as they were."""
+    import os
+
+    monkeypatch.setenv("OMP_NUM_THREADS", "2")
+    monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
+    pool = data._single_threaded_pool(1)
+    try:
+        seen = [pool.apply(os.getenv, (k,)) for k in data.BLAS_THREAD_VARS]
+    finally:
+        pool.close()
+        pool.join()
+    assert seen == ["1"] * len(data.BLAS_THREAD_VARS)
+    assert os.environ["OMP_NUM_THREADS"] == "2" and "OPENBLAS_NUM_THREADS" not in os.environ

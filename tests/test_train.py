@@ -154,3 +154,43 @@ def test_idm_finetune_on_refined_latents(tiny_checkpoint, small_dataset, tmp_pat
     assert any(r["phase"] == "idm" and r["after_step"] == 300 and r["step"] == 20 for r in _log(out))
     with pytest.raises(FileExistsError):
         finetune_idm(src, small_dataset, out, steps=5, progress=False)
+
+
+def test_l1_inverse_dynamics_fits_the_median_action():
+    """idm_loss='l1' fits the median of the recorded actions, so 10 % random actions barely move it;
+    'mse' fits their mean. One latent pair, many recorded actions: the clean action 0.8 with 10 %
+    replaced by uniform draws in [-1, 1] (the noisy dataset's recipe)."""
+    from pad_mini.config import ModelConfig
+    from pad_mini.model import InverseDynamics
+    from pad_mini.train import idm_loss
+
+    torch.manual_seed(0)
+    mc = ModelConfig(latent_dim=4, idm_hidden=16, stride=1, action_dim=1, horizon=1)
+    z_past, z_clean = torch.zeros(512, 1, 4), torch.ones(512, 1, 4)          # (B, 1, D)
+    actions = torch.full((512, 1, 1, 1), 0.8)                                # (B, H, s, A)
+    rand = torch.rand(512) < 0.1
+    actions[rand, 0, 0, 0] = torch.rand(int(rand.sum())) * 2 - 1
+    fits = {}
+    for kind in ("mse", "l1"):
+        idm = InverseDynamics(mc)
+        opt = torch.optim.Adam(idm.parameters(), lr=1e-2)
+        for _ in range(400):
+            opt.zero_grad()
+            idm_loss(idm, z_past, z_clean, actions, kind).backward()
+            opt.step()
+        fits[kind] = idm(z_past[0, -1], z_clean[0, 0]).item()
+    assert abs(fits["l1"] - 0.8) < 0.02                                      # the median: the clean action
+    assert abs(fits["mse"] - actions.mean().item()) < 0.02 and fits["mse"] < 0.78
+    with pytest.raises(ValueError, match="idm_loss"):
+        idm_loss(idm, z_past, z_clean, actions, "huber")
+
+
+def test_idm_finetune_with_l1_loss_is_recorded(tiny_checkpoint, small_dataset, tmp_path):
+    src, _ = tiny_checkpoint
+    out = tmp_path / "l1.pt"
+    finetune_idm(src, small_dataset, out, latents="encoded", steps=5, progress=False, loss="l1")
+    cfg, *_ = load_models(out)
+    assert cfg.train.idm_loss == "l1" and cfg.train.idm_latents == "encoded"
+    with pytest.raises(ValueError, match="idm_loss"):
+        finetune_idm(src, small_dataset, tmp_path / "bad.pt", steps=5, progress=False, loss="huber")
+    assert not (tmp_path / "bad.pt").exists()
