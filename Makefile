@@ -15,11 +15,14 @@ $(STAMP): environment.txt pyproject.toml
 	touch $(STAMP)
 
 # Execute every notebook in order, headless, into build/ (.ipynb with outputs + .html).
+# One torch thread by default (TUTORIAL_THREADS=2 for two): with a core taken by other work, two
+# threads wait on each other at every op (measured: ~9 s per cpu-preset update instead of ~0.4 s).
+TUTORIAL_THREADS ?= 1
 tutorial: $(STAMP)
 	mkdir -p build
 	@for nb in $(NOTEBOOKS); do \
 	  echo "== $$nb"; \
-	  $(PY) -m jupyter nbconvert --to notebook --execute --ExecutePreprocessor.timeout=-1 \
+	  OMP_NUM_THREADS=$(TUTORIAL_THREADS) $(PY) -m jupyter nbconvert --to notebook --execute --ExecutePreprocessor.timeout=-1 \
 	    --output-dir build "$$nb" || exit 1; \
 	  $(PY) -m jupyter nbconvert --to html --output-dir build "build/$$(basename $$nb)" || exit 1; \
 	done

@@ -93,19 +93,33 @@ def generate_episode(env, kind: str, seed: int, rows: int = EPISODE_ROWS):
     return out, stats
 
 
+_ENVS: dict = {}  # rows -> this process's collection env, reused across chunks (building one: ~0.7 s)
+
+
+def _collection_env(rows: int):
+    """This process's data-collection env for ``rows``-step episodes; every episode reseeds it."""
+    from .envs import make_collection_env
+
+    if rows not in _ENVS:
+        _ENVS[rows] = make_collection_env(rows)
+    return _ENVS[rows]
+
+
+def _close_envs() -> None:
+    while _ENVS:
+        _ENVS.popitem()[1].close()
+
+
 def _worker(job):
     """Generate a chunk of episodes ``(kind, seed, first, count, rows)`` in this process."""
     kind, seed, first, count, rows = job
-    from .envs import make_collection_env
-
-    env = make_collection_env(rows)
+    env = _collection_env(rows)
     parts, total = [], EpisodeStats()
     for ep in range(first, first + count):
         arrays, st = generate_episode(env, kind, episode_seed(seed, ep), rows)
         parts.append(arrays)
         total.subtasks += st.subtasks
         total.successes += st.successes
-    env.close()
     return {k: np.concatenate([p[k] for p in parts]) for k in SCHEMA}, total
 
 
@@ -151,8 +165,10 @@ def generate(kind: str, episodes: int, seed: int, first_episode: int = 0, worker
     finally:
         bar.close()
         if pool is not None:
-            pool.close()
+            pool.close()  # the workers' envs go with them
             pool.join()
+        else:
+            _close_envs()
     return {k: np.concatenate([p[k] for p in parts]) for k in SCHEMA}, total
 
 

@@ -46,8 +46,9 @@ def main():
     ap.add_argument("--rows", type=int, default=1001)
     a = ap.parse_args()
     bare = bare_loop(a.episodes, a.rows)
-    one = timed(episodes=a.episodes, rows=a.rows, workers=1)
-    two = timed(episodes=2 * a.episodes, rows=a.rows, workers=2, chunk=1)
+    chunk = max(1, a.episodes // 4)  # the same chunks in both runs, split evenly over 2 workers
+    one = timed(episodes=a.episodes, rows=a.rows, workers=1, chunk=chunk)
+    two = timed(episodes=2 * a.episodes, rows=a.rows, workers=2, chunk=chunk)
     print(f"bare oracle loop        : {bare:8.0f} rows/s")
     print(f"generator, 1 worker     : {one:8.0f} rows/s  (ratio to bare {one / bare:.2f}, target >= 0.9)")
     print(f"generator, 2 workers    : {two:8.0f} rows/s  (speed-up {two / one:.2f}x, target >= 1.6x)")
