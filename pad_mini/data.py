@@ -127,8 +127,9 @@ BLAS_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"
 
 
 def _single_threaded_pool(workers: int):
-    """A spawn pool whose workers each use one BLAS/OpenMP thread (one env per core: a worker's own
-    thread pool would only oversubscribe the cores). Spawned children read these variables at start."""
+    """A spawn pool whose workers each use one BLAS/OpenMP thread: one env per core, and no worker
+    starts a thread pool of its own (measured: no change in speed on 2 cores, README "Performance").
+    Spawned children read these variables at start."""
     saved = {k: os.environ.get(k) for k in BLAS_THREAD_VARS}
     os.environ.update({k: "1" for k in BLAS_THREAD_VARS})
     try:

@@ -24,6 +24,10 @@ def test_same_seed_same_arrays_whatever_the_workers(play):
     again, _ = data.generate("play", episodes=2, seed=3, rows=300, workers=2, chunk=1, progress=False)
     for k in arrays:
         np.testing.assert_array_equal(arrays[k], again[k])
+    reused, _ = data.generate("play", episodes=2, seed=3, rows=300, chunk=1, progress=False)
+    for k in arrays:                                  # one env reused across chunks: same arrays
+        np.testing.assert_array_equal(arrays[k], reused[k])
+    assert not data._ENVS                             # and closed at the end
     other, _ = data.generate("play", episodes=1, seed=4, rows=300, progress=False)
     assert not np.array_equal(other["observations"], arrays["observations"][:300])
 
