@@ -93,7 +93,7 @@ def generate_episode(env, kind: str, seed: int, rows: int = EPISODE_ROWS):
     return out, stats
 
 
-_ENVS: dict = {}  # rows -> this process's collection env, reused across chunks (building one: ~0.7 s)
+_ENVS: dict = {}  # rows -> this process's collection env, reused across chunks
 
 
 def _collection_env(rows: int):
