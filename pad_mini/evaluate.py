@@ -20,9 +20,11 @@ from pathlib import Path
 import numpy as np
 
 from .agent import BatchAgent, load_batch_agent
-from .layout import CUBE_DIMS, DATASETS, TASK_IDS, TASK_NAMES
+from .layout import CUBE_DIMS, DATASETS, OBS_LAYOUT, TASK_IDS, TASK_NAMES
 
 CUBE_XYZ = slice(CUBE_DIMS.start, CUBE_DIMS.start + 3)
+EFFECTOR_XYZ = OBS_LAYOUT["effector_xyz"]
+CONTACT = OBS_LAYOUT["gripper_contact"].start
 
 
 def episode_seed(seed: int, task: int, episode: int) -> int:
@@ -66,6 +68,8 @@ def run_episodes(agent: BatchAgent, env_name: str, task: int, seeds: list[int], 
     success = np.zeros(E, bool)
     max_lift = np.zeros(E)
     min_dist = np.linalg.norm(obs[:, CUBE_XYZ] - goals[:, CUBE_XYZ], axis=1)
+    min_reach = np.linalg.norm(obs[:, EFFECTOR_XYZ] - obs[:, CUBE_XYZ], axis=1)  # effector to cube
+    contact_steps = np.zeros(E, int)                                              # gripper touching
     t = 0
     while active.any() and (max_steps is None or t < max_steps):
         actions = agent.act(obs, active)
@@ -75,6 +79,8 @@ def run_episodes(agent: BatchAgent, env_name: str, task: int, seeds: list[int], 
             steps[i] += 1
             max_lift[i] = max(max_lift[i], ob[CUBE_XYZ][2] - starts[i][2])
             min_dist[i] = min(min_dist[i], np.linalg.norm(ob[CUBE_XYZ] - goals[i][CUBE_XYZ]))
+            min_reach[i] = min(min_reach[i], np.linalg.norm(ob[EFFECTOR_XYZ] - ob[CUBE_XYZ]))
+            contact_steps[i] += bool(ob[CONTACT] > 0.5)
             if video and i == 0:
                 frames.append(side_by_side(goal_frame, envs[i].render()))
             if terminated or truncated:
@@ -91,9 +97,12 @@ def run_episodes(agent: BatchAgent, env_name: str, task: int, seeds: list[int], 
         start = float(np.linalg.norm(starts[i] - goals[i][CUBE_XYZ]))
         recs.append(dict(seed=seeds[i], success=bool(success[i]), length=int(steps[i]),
                          # diagnostics (observation units; x10 of metres): lift = cube z gain,
-                         # displacement = how much closer to the goal the cube ended up
+                         # displacement = how much closer to the goal the cube ended up,
+                         # min_reach = closest effector-cube distance, contact_steps = steps
+                         # with the gripper touching something (obs[18]): reach, grasp, carry
                          max_lift=float(max_lift[i]), final_dist=final, start_dist=start,
-                         min_dist=float(min_dist[i]), displacement=start - final))
+                         min_dist=float(min_dist[i]), displacement=start - final,
+                         min_reach=float(min_reach[i]), contact_steps=int(contact_steps[i])))
     return recs, frames
 
 
@@ -136,7 +145,8 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
             name=TASK_NAMES[task], success_rate=float(np.mean([r["success"] for r in recs])),
             mean_length_success=float(np.mean(lengths)) if lengths else None,
             lengths_success=lengths, lift_rate=float(np.mean([r["max_lift"] > 0.2 for r in recs])),
-            mean_displacement=float(np.mean([r["displacement"] for r in recs])), episodes=recs)
+            mean_displacement=float(np.mean([r["displacement"] for r in recs])),
+            contact_rate=float(np.mean([r["contact_steps"] > 0 for r in recs])), episodes=recs)
     wall = time.time() - t_start
     all_len = [l for t in per_task.values() for l in t["lengths_success"]]
     cfg = agent.planner.cfg

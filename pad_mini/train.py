@@ -335,6 +335,7 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=int, default=None, help="gradient updates (default: the preset's)")
     ap.add_argument("--batch-size", type=int, default=None)
     ap.add_argument("--lr", type=float, default=None)
+    ap.add_argument("--lr-min", type=float, default=None, help="end of the cosine schedule (default: the preset's)")
     ap.add_argument("--goal-dims", choices=["full", "cube"], default=None)
     ap.add_argument("--no-projector", action="store_true", help="the projector ablation (Table 4)")
     ap.add_argument("--out", required=True, type=Path)
@@ -353,13 +354,18 @@ def main(argv=None) -> int:
     if args.threads:
         torch.set_num_threads(args.threads)
     cfg = preset(args.preset)
-    tr_over = {k: v for k, v in dict(steps=args.steps, batch_size=args.batch_size, lr=args.lr).items() if v is not None}
+    tr_over = {k: v for k, v in dict(steps=args.steps, batch_size=args.batch_size, lr=args.lr,
+                                        lr_min=args.lr_min).items() if v is not None}
     m_over = {}
     if args.goal_dims:
         m_over["goal_dims"] = args.goal_dims
     if args.no_projector:
         m_over["use_projector"] = False
     cfg = replace(cfg, train=replace(cfg.train, **tr_over), model=replace(cfg.model, **m_over))
+    if cfg.train.lr_min > cfg.train.lr:
+        print(f"error: --lr-min {cfg.train.lr_min:g} is above the learning rate {cfg.train.lr:g}; "
+              "the cosine schedule decays from lr to lr_min: pass a smaller --lr-min", file=sys.stderr)
+        return 2
     try:
         if args.idm_from is not None:
             tr = finetune_idm(args.idm_from, args.dataset, args.out, args.idm_latents, args.idm_steps,

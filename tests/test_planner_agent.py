@@ -94,6 +94,9 @@ def test_evaluate_one_short_episode_end_to_end(tiny_checkpoint, tmp_path):
     res = json.loads(out.read_text())
     ep = res["per_task"]["3"]["episodes"][0]
     assert 1 <= ep["length"] <= 200 and isinstance(ep["success"], bool)
+    # the reach / grasp rungs: closest effector-cube distance and steps in contact
+    assert 0.0 <= ep["min_reach"] < 10.0 and 0 <= ep["contact_steps"] <= ep["length"]
+    assert res["per_task"]["3"]["contact_rate"] == float(ep["contact_steps"] > 0)
     assert res["overall_success"] == res["per_task"]["3"]["success_rate"]
     assert res["plan_calls"] > 0 and res["git_commit"] and res["config"]["name"] == "tiny"
     assert (tmp_path / "v" / "task3.mp4").exists()

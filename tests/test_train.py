@@ -89,6 +89,10 @@ def test_bad_inputs_give_clear_errors(tiny_checkpoint, small_dataset, tmp_path, 
     copy.write_bytes(path.read_bytes())
     assert main(["--dataset", str(small_dataset), "--preset", "cpu", "--out", str(copy), "--resume"]) == 2
     assert "preset 'tiny'" in capsys.readouterr().err
+    # a schedule that would rise
+    assert main(["--dataset", str(small_dataset), "--preset", "tiny", "--lr", "1e-4", "--lr-min", "1e-3",
+                 "--out", str(tmp_path / "y.pt")]) == 2
+    assert "--lr-min 0.001 is above" in capsys.readouterr().err and not (tmp_path / "y.pt").exists()
     # a truncated checkpoint
     trunc = tmp_path / "trunc.pt"
     trunc.write_bytes(path.read_bytes()[:1000])
@@ -124,7 +128,7 @@ def test_a_finished_run_extends_with_a_second_cosine_cycle(small_dataset, tmp_pa
     cfg = replace(cfg, train=replace(cfg.train, steps=20, log_every=10, idm_final_steps=10))
     out = tmp_path / "run.pt"
     train(cfg, small_dataset, out, progress=False)
-    longer = replace(cfg, train=replace(cfg.train, steps=40, lr=5e-4))
+    longer = replace(cfg, train=replace(cfg.train, steps=40, lr=5e-4, lr_min=2e-5))  # --lr-min
     tr = train(longer, small_dataset, out, progress=False, resume=True)
     assert tr.step == 40 and tr.idm_step == 10
     rows = _log(out)
@@ -132,7 +136,7 @@ def test_a_finished_run_extends_with_a_second_cosine_cycle(small_dataset, tmp_pa
     assert len(ext) == 1 and ext[0]["step"] == 20 and ext[0]["to_steps"] == 40
     pad = [r for r in rows if r["phase"] == "pad"]
     assert [r["step"] for r in pad] == [10, 20, 30, 40]
-    assert pad[2]["lr"] < 5e-4 and abs(pad[3]["lr"] - cfg.train.lr_min) < 1e-9
+    assert pad[2]["lr"] < 5e-4 and abs(pad[3]["lr"] - 2e-5) < 1e-9   # the new cycle ends at its own lr_min
     assert pad[1]["lr"] == pytest.approx(cfg.train.lr_min)       # the first cycle had ended
     idm = [r for r in rows if r["phase"] == "idm"]
     assert sorted({r["after_step"] for r in idm}) == [20, 40]     # both fine-tunes are in the log
