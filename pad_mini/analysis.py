@@ -1422,5 +1422,5 @@ def plot_success_vs_training_time(ax=None):
     ax.axhline(PUBLISHED_SUCCESS["play"]["GCIQL"][-1, 0], c="k", ls="-.", lw=1, label="GCIQL on play (published)")
     ax.set(xlabel="training wall time on one CPU core (min)", ylabel="success, 5 tasks x 20 episodes (%)",
            ylim=(0, 100), title="cpu preset: success against training time")
-    ax.legend(fontsize=7.5, loc="lower right")
+    ax.legend(fontsize=7.5, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # outside: no point hidden
     return ax

@@ -114,9 +114,10 @@ def _cpu() -> PaDConfig:
     One run of it is one cosine cycle. The shipped checkpoints are this preset continued for more
     cycles with ``--resume --steps`` (``data/logs/continue_cpu.sh``: each adds 8K updates, 5e-4 -> 1e-4)
     and g fine-tuned again, the shipped play one on refined plans (``idm_latents='refined'`` via
-    ``data/logs/idm_refined.sh``). Measured in data/experiments.md (E1-E8): play success 5 % (8K
+    ``data/logs/idm_refined.sh``). Measured in data/experiments.md (E1-E10): play success 5 % (8K
     updates) -> 27 % (16K) -> 60 % (24K, refined g) -> 73 % (32K) -> 75 % (40K); noisy 6 % (8K) ->
-    4 % (16K) -> 18 % (24K).
+    4 % (16K) -> 18 % (24K, shipped) -> 17 % (32K) -> 11 % (40K): on noisy this preset stops
+    learning to reach the cube, and its energy's ranking of true futures decays with training.
 
     Every deviation from the paper, and where it comes from ("measured" = this repository's
     benchmarks and data/experiments.md; "lead" = the prototype measurements of issue 6):

@@ -56,7 +56,7 @@ def fig_success_vs_time():
     n = sum(len(an.protocol_runs(k)) for k in an.KINDS)
     if not n:
         return None, "no full-protocol data/results/pad_cpu_cube-single-*.json yet"
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig, ax = plt.subplots(figsize=(10.5, 4.5))
     an.plot_success_vs_training_time(ax=ax)
     fig.tight_layout()
     return fig, f"{n} full-protocol result(s)"

@@ -1,0 +1,45 @@
+"""Offline rungs of the ladder (pad_mini.curve.offline_metrics) on the validation split, for every
+cycle of the play and noisy lines: plan error from noise (as a ratio to copying the current
+latent, since each checkpoint has its own latent space), energy ranking of true against mismatched
+futures, and the first-action error of the decoded plan (action units: comparable across runs).
+Usage: .venv/bin/python data/logs/offline_ladder.py [KIND-RUN...]  -> data/results/offline_ladder.json
+(default: every run below; named runs, and cross:RUN for a run on the other dataset's split,
+are measured and merged into the existing file)"""
+import json
+import sys
+from pathlib import Path
+
+import torch
+
+from pad_mini import data as data_mod
+from pad_mini.curve import offline_metrics
+
+torch.set_num_threads(1)
+CK = Path("data/checkpoints")
+RUNS = {"play": ["8k", "16k", "24k", "32k", "40k"], "noisy": ["8k", "16k", "24k", "32k", "40k", "32k-lowlr", "40k-lowlr"]}
+OUT = Path("data/results/offline_ladder.json")
+only = set(sys.argv[1:])
+out = json.loads(OUT.read_text()) if only and OUT.exists() else {}
+for kind, runs in RUNS.items():
+    val = data_mod.load(f"data/datasets/cube-single-{kind}-v0-val.npz")
+    for r in runs:
+        p = CK / f"pad_cpu_cube-single-{kind}-{r}.pt"
+        if not p.exists() or (only and f"{kind}-{r}" not in only):
+            continue
+        m = offline_metrics(p, val, n=2048, seed=0)
+        m["plan_over_copy"] = m["plan_error"] / m["copy_error"]
+        out[f"{kind}-{r}"] = m
+        print(f"{kind}-{r}: plan/copy {m['plan_over_copy']:.3f}  rank {m['rank_true_below_mismatched']:.3f}  "
+              f"first action (plan) {m['first_action_error_plan']:.4f}  (clean) {m['first_action_error_clean']:.4f}", flush=True)
+# the other dataset's validation split: is a model's weakness its data or itself?
+CROSS = {"noisy-8k": "play", "noisy-24k": "play", "noisy-40k": "play", "play-40k": "noisy"}
+for run, other in CROSS.items():
+    if only and f"cross:{run}" not in only:
+        continue
+    m = offline_metrics(CK / f"pad_cpu_cube-single-{run}.pt", data_mod.load(f"data/datasets/cube-single-{other}-v0-val.npz"),
+                        n=2048, seed=0)
+    m["plan_over_copy"] = m["plan_error"] / m["copy_error"]
+    out[f"{run} on {other} val"] = m
+    print(f"{run} on {other} val: plan/copy {m['plan_over_copy']:.3f}  rank {m['rank_true_below_mismatched']:.3f}  "
+          f"first action (plan) {m['first_action_error_plan']:.4f}  (clean) {m['first_action_error_clean']:.4f}", flush=True)
+OUT.write_text(json.dumps(out, indent=1))
