@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import tempfile
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -1403,6 +1404,11 @@ def protocol_runs(kind: str) -> list[dict]:
     return sorted(runs, key=lambda r: (r["train_wall_time_s"], r["idm"]))
 
 
+def is_cycle_run(name: str) -> bool:
+    """``...-<N>k`` or ``...-<N>k-idmref``: a cycle of the main line, not a lever branch."""
+    return re.fullmatch(r".*-\d+k(-idmref)?", name) is not None
+
+
 def plot_success_vs_training_time(ax=None):
     """Full-protocol success of the cpu runs against training wall time, beside the published numbers."""
     import matplotlib.pyplot as plt
@@ -1411,12 +1417,18 @@ def plot_success_vs_training_time(ax=None):
     colors = {"play": "C0", "noisy": "C1"}
     for kind in KINDS:
         runs = protocol_runs(kind)
+        line = [r for r in runs if is_cycle_run(r["name"])]
         for idm, marker, ls in (("encoded", "o", "-"), ("refined", "s", "--")):
-            rr = [r for r in runs if r["idm"] == idm]
+            rr = [r for r in line if r["idm"] == idm]
             if rr:
                 ax.plot([r["train_wall_time_s"] / 60 for r in rr], [100 * r["overall_success"] for r in rr],
                         marker=marker, ls=ls, c=colors[kind], ms=7,
                         label=f"ours, {kind}, g on {idm} latents")
+        for r in runs:  # lever branches (logs/branch_cpu.sh): a point each, not on the line
+            if not is_cycle_run(r["name"]):
+                tag = r["name"].rsplit("-", 1)[-1]
+                ax.plot(r["train_wall_time_s"] / 60, 100 * r["overall_success"], marker="D", ls="none",
+                        mfc="none", c=colors[kind], ms=8, label=f"ours, {kind}, lever branch '{tag}'")
         ax.axhline(PUBLISHED_SUCCESS[kind]["PaD"][-1, 0], c=colors[kind], ls=":", lw=1.2,
                    label=f"PaD-{kind}, paper, 9 GPU-hours (published)")
     ax.axhline(PUBLISHED_SUCCESS["play"]["GCIQL"][-1, 0], c="k", ls="-.", lw=1, label="GCIQL on play (published)")

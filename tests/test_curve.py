@@ -74,3 +74,10 @@ def test_success_against_training_time_reads_only_full_protocol_results(tmp_path
     assert an.protocol_runs("noisy") == []
     ax = an.plot_success_vs_training_time()
     assert len(ax.lines) >= 2 and ax.get_xlabel().startswith("training wall time")
+    # a lever branch (logs/branch_cpu.sh) is a point of its own, not a vertex of the cycle line
+    result("pad_cpu_cube-single-play-16k-lowlr", 121, 0.35)
+    assert [r["name"] for r in an.protocol_runs("play")][-2] == "pad_cpu_cube-single-play-16k-lowlr"
+    ax = an.plot_success_vs_training_time()
+    branch = [l for l in ax.lines if "lever branch 'lowlr'" in l.get_label()]
+    assert len(branch) == 1 and list(branch[0].get_ydata()) == [35.0]
+    assert all(len(l.get_xdata()) == 2 for l in ax.lines if l.get_label() == "ours, play, g on encoded latents")
