@@ -20,26 +20,24 @@ RUNS = {"play": ["8k", "16k", "24k", "32k", "40k"], "noisy": ["8k", "16k", "24k"
 OUT = Path("data/results/offline_ladder.json")
 only = set(sys.argv[1:])
 out = json.loads(OUT.read_text()) if only and OUT.exists() else {}
+
+
+def measure(key: str, run: str, split: str) -> None:
+    m = offline_metrics(CK / f"pad_cpu_cube-single-{run}.pt",
+                        data_mod.load(f"data/datasets/cube-single-{split}-v0-val.npz"), n=2048, seed=0)
+    m["plan_over_copy"] = m["plan_error"] / m["copy_error"]
+    out[key] = m
+    print(f"{key}: plan/copy {m['plan_over_copy']:.3f}  rank {m['rank_true_below_mismatched']:.3f}  "
+          f"first action (plan) {m['first_action_error_plan']:.4f}  (clean) {m['first_action_error_clean']:.4f}", flush=True)
+
+
 for kind, runs in RUNS.items():
-    val = data_mod.load(f"data/datasets/cube-single-{kind}-v0-val.npz")
     for r in runs:
-        p = CK / f"pad_cpu_cube-single-{kind}-{r}.pt"
-        if not p.exists() or (only and f"{kind}-{r}" not in only):
-            continue
-        m = offline_metrics(p, val, n=2048, seed=0)
-        m["plan_over_copy"] = m["plan_error"] / m["copy_error"]
-        out[f"{kind}-{r}"] = m
-        print(f"{kind}-{r}: plan/copy {m['plan_over_copy']:.3f}  rank {m['rank_true_below_mismatched']:.3f}  "
-              f"first action (plan) {m['first_action_error_plan']:.4f}  (clean) {m['first_action_error_clean']:.4f}", flush=True)
+        if (CK / f"pad_cpu_cube-single-{kind}-{r}.pt").exists() and (not only or f"{kind}-{r}" in only):
+            measure(f"{kind}-{r}", f"{kind}-{r}", kind)
 # the other dataset's validation split: is a model's weakness its data or itself?
 CROSS = {"noisy-8k": "play", "noisy-24k": "play", "noisy-40k": "play", "play-40k": "noisy"}
 for run, other in CROSS.items():
-    if only and f"cross:{run}" not in only:
-        continue
-    m = offline_metrics(CK / f"pad_cpu_cube-single-{run}.pt", data_mod.load(f"data/datasets/cube-single-{other}-v0-val.npz"),
-                        n=2048, seed=0)
-    m["plan_over_copy"] = m["plan_error"] / m["copy_error"]
-    out[f"{run} on {other} val"] = m
-    print(f"{run} on {other} val: plan/copy {m['plan_over_copy']:.3f}  rank {m['rank_true_below_mismatched']:.3f}  "
-          f"first action (plan) {m['first_action_error_plan']:.4f}  (clean) {m['first_action_error_clean']:.4f}", flush=True)
+    if not only or f"cross:{run}" in only:
+        measure(f"{run} on {other} val", run, other)
 OUT.write_text(json.dumps(out, indent=1))

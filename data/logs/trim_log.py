@@ -5,11 +5,10 @@ import sys
 
 for path in sys.argv[1:]:
     frames = open(path, errors="replace").read().replace("\r", "\n").split("\n")
-    keep, last_bar = [], None
+    keep = []
     for f in frames:
         m = re.search(r"\| (\d+)/(\d+) \[", f)
         if m:
-            last_bar = f
             if int(m.group(1)) % 1000 == 0 and "loss=" in f or m.group(1) == m.group(2):
                 keep.append(f)
         elif f.strip():

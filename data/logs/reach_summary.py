@@ -1,0 +1,19 @@
+"""The reach / grasp rungs of evaluation results (evaluate.py records them per episode since the
+fourth session): success, effector within 2 cm of the cube, gripper contact, lift > 2 cm, mean
+displacement toward the goal, median closest effector-cube distance (obs units: x0.1 m).
+Usage: .venv/bin/python data/logs/reach_summary.py data/results/levers/L1*.json ..."""
+import json
+import sys
+
+import numpy as np
+
+for f in sys.argv[1:]:
+    d = json.load(open(f))
+    eps = [e for t in d["per_task"].values() for e in t["episodes"]]
+    if "min_reach" not in eps[0]:
+        print(f, "(written before the reach rungs were recorded)")
+        continue
+    reach = np.array([e["min_reach"] for e in eps])
+    print(f"{f}: success {np.mean([e['success'] for e in eps]):.2f}  within 2 cm {np.mean(reach < 0.2):.2f}  "
+          f"contact {np.mean([e['contact_steps'] > 0 for e in eps]):.2f}  lift {np.mean([e['max_lift'] > 0.2 for e in eps]):.2f}  "
+          f"displacement {np.mean([e['displacement'] for e in eps]):.2f}  median closest {np.median(reach):.3f}")
