@@ -107,7 +107,7 @@ def make_optimizers(model: PaD, idm: InverseDynamics, cfg: PaDConfig):
 class Trainer:
     """Holds everything a run needs; ``run()`` trains to ``cfg.train.steps`` with checkpoints."""
 
-    def __init__(self, cfg: PaDConfig, dataset_path, out, seed: int = 0, device=None, log_path=None):
+    def __init__(self, cfg: PaDConfig, dataset_path, out, seed: int | None = None, device=None, log_path=None):
         self.cfg, self.out, self.device = cfg, Path(out), default_device(device)
         self.dataset_path = str(dataset_path)
         ds = data_mod.load(dataset_path)
@@ -117,6 +117,8 @@ class Trainer:
                              f"expects {cfg.model.obs_dim} (cube-single)")
         self.norm = Normalizer.fit(obs, cfg.train.obs_std_floor)
         self.sampler = WindowSampler(obs, ds["actions"], data_mod.episode_bounds(ds), cfg.model)
+        self.seed_given = seed                     # None: 0 for a new run, the checkpoint's on resume
+        seed = 0 if seed is None else seed
         torch.manual_seed(seed)
         self.model = PaD(cfg).to(self.device)
         self.idm = InverseDynamics(cfg.model).to(self.device)
@@ -155,7 +157,13 @@ class Trainer:
         if self.log_path.exists():
             rows = self._read_log()
             self.log_path.write_text("".join(json.dumps(r) + "\n" for r in rows if self._seen(r)))
-        if self.cfg.train.steps > ck["config"]["train"]["steps"] and self.step >= ck["config"]["train"]["steps"]:
+        extend = self.cfg.train.steps > ck["config"]["train"]["steps"] and self.step >= ck["config"]["train"]["steps"]
+        self.seed = ck["seed"]
+        if self.seed_given is not None and self.seed_given != ck["seed"] and not extend:
+            raise ValueError(f"{path} was trained with seed {ck['seed']}: resume it without --seed (or with "
+                             f"--seed {ck['seed']}); a new seed can start only a new cycle (--steps above "
+                             f"{ck['config']['train']['steps']})")
+        if extend:
             self._extend(ck["config"]["train"]["steps"])
 
     def _read_log(self) -> list[dict]:
@@ -180,8 +188,12 @@ class Trainer:
         self.sched = torch.optim.lr_scheduler.CosineAnnealingLR(self.opt, T_max=tc.steps - self.step,
                                                                 eta_min=tc.lr_min)
         self.restart_idm()
+        if self.seed_given is not None and self.seed_given != self.seed:
+            # a replicate of the cycle: same state, another draw of windows (the model's init is untouched)
+            self.gen.manual_seed(self.seed_given)
+            self.seed = self.seed_given
         self._log({"phase": "extend", "step": self.step, "from_steps": old_steps, "to_steps": tc.steps,
-                   "lr": tc.lr, "lr_min": tc.lr_min})
+                   "lr": tc.lr, "lr_min": tc.lr_min, "seed": self.seed})
 
     def restart_idm(self) -> None:
         """Fine-tune g again at the end of ``run()``; earlier g rows stay in the log, marked as such."""
@@ -289,7 +301,7 @@ class Trainer:
         self.save()
 
 
-def train(cfg: PaDConfig, dataset, out, seed: int = 0, resume: bool = False, device=None,
+def train(cfg: PaDConfig, dataset, out, seed: int | None = None, resume: bool = False, device=None,
           stop_at: int | None = None, progress: bool = True, callback=None) -> Trainer:
     """Python entry point (notebooks, tests): build a Trainer, optionally resume, run."""
     tr = Trainer(cfg, dataset, out, seed, device)
@@ -301,7 +313,7 @@ def train(cfg: PaDConfig, dataset, out, seed: int = 0, resume: bool = False, dev
     return tr
 
 
-def finetune_idm(src, dataset, out, latents: str = "refined", steps: int = 2000, seed: int = 0, device=None,
+def finetune_idm(src, dataset, out, latents: str = "refined", steps: int = 2000, seed: int | None = None, device=None,
                  progress: bool = True, loss: str = "mse") -> Trainer:
     """A trained run's g fine-tuned again (f, E, p frozen), written to a new ``out`` with src's log.
 
@@ -339,7 +351,9 @@ def main(argv=None) -> int:
     ap.add_argument("--goal-dims", choices=["full", "cube"], default=None)
     ap.add_argument("--no-projector", action="store_true", help="the projector ablation (Table 4)")
     ap.add_argument("--out", required=True, type=Path)
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seed", type=int, default=None,
+                    help="window draws and init (default 0; on --resume the checkpoint's; a new seed "
+                         "with --resume --steps N draws the new cycle's windows anew)")
     ap.add_argument("--resume", action="store_true", help="continue the run stored in --out")
     ap.add_argument("--stop-at", type=int, default=None, help="stop (with a checkpoint) at this step")
     ap.add_argument("--threads", type=int, default=None, help="torch CPU threads")

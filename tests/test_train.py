@@ -142,6 +142,36 @@ def test_a_finished_run_extends_with_a_second_cosine_cycle(small_dataset, tmp_pa
     assert sorted({r["after_step"] for r in idm}) == [20, 40]     # both fine-tunes are in the log
 
 
+def test_a_new_seed_replicates_a_cycle_and_is_refused_mid_cycle(small_dataset, tmp_path):
+    """--resume --steps N --seed S: the same state, the new cycle's windows drawn anew (a replicate)."""
+    import shutil
+
+    cfg = preset("tiny")
+    cfg = replace(cfg, train=replace(cfg.train, steps=20, log_every=10, idm_final_steps=10))
+    src = tmp_path / "src.pt"
+    train(cfg, small_dataset, src, progress=False)
+    longer = replace(cfg, train=replace(cfg.train, steps=40))
+    runs = {}
+    for name, seed in (("same", None), ("same0", 0), ("other", 1)):
+        out = tmp_path / f"{name}.pt"
+        shutil.copyfile(src, out)
+        shutil.copyfile(src.with_suffix(".log.jsonl"), out.with_suffix(".log.jsonl"))
+        runs[name] = train(longer, small_dataset, out, seed=seed, progress=False, resume=True)
+    loss = {k: [r["loss"] for r in _log(tmp_path / f"{k}.pt") if r["phase"] == "pad"] for k in runs}
+    assert loss["same"] == loss["same0"]                  # no --seed = the checkpoint's seed
+    assert loss["other"][:2] == loss["same"][:2]          # the first cycle is shared...
+    assert loss["other"][2:] != loss["same"][2:]          # ...the new one draws other windows
+    assert [r["seed"] for r in _log(tmp_path / "other.pt") if r["phase"] == "extend"] == [1]
+    assert runs["other"].seed == 1 and torch.load(tmp_path / "other.pt", weights_only=False)["seed"] == 1
+    # a different seed in the middle of a cycle would mix two draws: refused, the file untouched
+    part = tmp_path / "part.pt"
+    train(cfg, small_dataset, part, progress=False, stop_at=10)
+    before = part.read_bytes()
+    with pytest.raises(ValueError, match="trained with seed 0"):
+        train(cfg, small_dataset, part, seed=3, progress=False, resume=True)
+    assert part.read_bytes() == before
+
+
 def test_idm_finetune_on_refined_latents(tiny_checkpoint, small_dataset, tmp_path):
     """g fine-tuned on plans refined from noise, into a new file; f, E, p untouched, source kept."""
     src, _ = tiny_checkpoint
