@@ -1409,6 +1409,13 @@ def is_cycle_run(name: str) -> bool:
     return re.fullmatch(r".*-\d+k(-idmref)?", name) is not None
 
 
+def branch_of(name: str) -> str:
+    """The lever branch a run belongs to: its tag without a trailing cycle number
+    (``-32k-lowlr``, ``-40k-lowlr2`` -> 'lowlr'; a replicate ``-32k-lowlr-seed1`` -> 'lowlr-seed')."""
+    tag = re.fullmatch(r".*-\d+k-(.+)", name)
+    return re.sub(r"\d+$", "", tag.group(1)) if tag else name
+
+
 def plot_success_vs_training_time(ax=None):
     """Full-protocol success of the cpu runs against training wall time, beside the published numbers."""
     import matplotlib.pyplot as plt
@@ -1424,11 +1431,14 @@ def plot_success_vs_training_time(ax=None):
                 ax.plot([r["train_wall_time_s"] / 60 for r in rr], [100 * r["overall_success"] for r in rr],
                         marker=marker, ls=ls, c=colors[kind], ms=7,
                         label=f"ours, {kind}, g on {idm} latents")
-        for r in runs:  # lever branches (logs/branch_cpu.sh): a point each, not on the line
+        branches: dict[str, list[dict]] = {}  # lever branches (logs/branch_cpu.sh), off the main line
+        for r in runs:
             if not is_cycle_run(r["name"]):
-                tag = r["name"].rsplit("-", 1)[-1]
-                ax.plot(r["train_wall_time_s"] / 60, 100 * r["overall_success"], marker="D", ls="none",
-                        mfc="none", c=colors[kind], ms=8, label=f"ours, {kind}, lever branch '{tag}'")
+                branches.setdefault(branch_of(r["name"]), []).append(r)
+        for tag, rr in branches.items():  # one branch's successive cycles joined (runs sorted by time)
+            ax.plot([r["train_wall_time_s"] / 60 for r in rr], [100 * r["overall_success"] for r in rr],
+                    marker="D", ls=":", mfc="none", c=colors[kind], ms=8,
+                    label=f"ours, {kind}, lever branch '{tag}'")
         ax.axhline(PUBLISHED_SUCCESS[kind]["PaD"][-1, 0], c=colors[kind], ls=":", lw=1.2,
                    label=f"PaD-{kind}, paper, 9 GPU-hours (published)")
     ax.axhline(PUBLISHED_SUCCESS["play"]["GCIQL"][-1, 0], c="k", ls="-.", lw=1, label="GCIQL on play (published)")

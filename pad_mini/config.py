@@ -114,11 +114,12 @@ def _cpu() -> PaDConfig:
     One run of it is one cosine cycle. The shipped checkpoints are this preset continued for more
     cycles with ``--resume --steps`` (``data/logs/continue_cpu.sh``: each adds 8K updates, 5e-4 -> 1e-4)
     and g fine-tuned again, the shipped play one on refined plans (``idm_latents='refined'`` via
-    ``data/logs/idm_refined.sh``). Measured in data/experiments.md (E1-E10): play success 5 % (8K
-    updates) -> 27 % (16K) -> 60 % (24K, refined g) -> 73 % (32K) -> 75 % (40K); noisy 6 % (8K) ->
-    4 % (16K) -> 18 % (24K, shipped) -> 17 % (32K) -> 11 % (40K): with these 5e-4 restarts noisy
-    stops learning to reach the cube and its energy's ranking of true futures decays; a 2e-4 ->
-    2e-5 cycle from 24K instead reached 26 % (E11, ``--lr 2e-4 --lr-min 2e-5``).
+    ``data/logs/idm_refined.sh``). Measured in data/experiments.md (E1-E12): play success 5 % (8K
+    updates) -> 27 % (16K) -> 60 % (24K, refined g) -> 73 % (32K) -> 75 % (40K, shipped); noisy
+    6 % (8K) -> 4 % (16K) -> 18 % (24K) -> 17 % (32K) -> 11 % (40K): with these 5e-4 restarts noisy
+    stops learning to reach the cube; lower-lr cycles from 24K instead, 2e-4 -> 2e-5 then 1e-4 ->
+    1e-5 (``data/logs/branch_cpu.sh``, ``--lr``/``--lr-min``), reached 26 % (32K; 20 % with
+    another draw of windows) and 29 % (40K, the shipped noisy file).
 
     Every deviation from the paper, and where it comes from ("measured" = this repository's
     benchmarks and data/experiments.md; "lead" = the prototype measurements of issue 6):

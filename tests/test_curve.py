@@ -81,3 +81,11 @@ def test_success_against_training_time_reads_only_full_protocol_results(tmp_path
     branch = [l for l in ax.lines if "lever branch 'lowlr'" in l.get_label()]
     assert len(branch) == 1 and list(branch[0].get_ydata()) == [35.0]
     assert all(len(l.get_xdata()) == 2 for l in ax.lines if l.get_label() == "ours, play, g on encoded latents")
+    # the branch's next cycle joins its line; a replicate of a cycle (another seed) is a branch of its own
+    result("pad_cpu_cube-single-play-24k-lowlr2", 170, 0.45)
+    result("pad_cpu_cube-single-play-16k-lowlr-seed1", 122, 0.25)
+    assert an.branch_of("pad_cpu_cube-single-play-24k-lowlr2") == "lowlr"
+    ax = an.plot_success_vs_training_time()
+    branch = {l.get_label(): list(l.get_ydata()) for l in ax.lines if "lever branch" in l.get_label()}
+    assert branch == {"ours, play, lever branch 'lowlr'": [35.0, 45.0],
+                      "ours, play, lever branch 'lowlr-seed'": [25.0]}
