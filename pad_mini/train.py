@@ -145,6 +145,12 @@ class Trainer:
         if ck["config"]["model"] != self.cfg.to_dict()["model"]:
             raise ValueError(f"{path} was trained with preset {ck['config']['name']!r} and another model "
                              f"config; resume it with that preset, or write to a new --out")
+        extend = self.cfg.train.steps > ck["config"]["train"]["steps"] and ck["step"] >= ck["config"]["train"]["steps"]
+        if self.seed_given is not None and self.seed_given != ck["seed"] and not extend:  # before any write
+            raise ValueError(f"{path} was trained with seed {ck['seed']}: resume it without --seed (or with "
+                             f"--seed {ck['seed']}); a new seed can start only a new cycle (--steps above "
+                             f"{ck['config']['train']['steps']})")
+        self.seed = ck["seed"]
         self.model.load_state_dict(ck["model"])
         self.idm.load_state_dict(ck["idm"])
         self.opt.load_state_dict(ck["optimizer"])
@@ -157,12 +163,6 @@ class Trainer:
         if self.log_path.exists():
             rows = self._read_log()
             self.log_path.write_text("".join(json.dumps(r) + "\n" for r in rows if self._seen(r)))
-        extend = self.cfg.train.steps > ck["config"]["train"]["steps"] and self.step >= ck["config"]["train"]["steps"]
-        self.seed = ck["seed"]
-        if self.seed_given is not None and self.seed_given != ck["seed"] and not extend:
-            raise ValueError(f"{path} was trained with seed {ck['seed']}: resume it without --seed (or with "
-                             f"--seed {ck['seed']}); a new seed can start only a new cycle (--steps above "
-                             f"{ck['config']['train']['steps']})")
         if extend:
             self._extend(ck["config"]["train"]["steps"])
 

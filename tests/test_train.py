@@ -166,10 +166,10 @@ def test_a_new_seed_replicates_a_cycle_and_is_refused_mid_cycle(small_dataset, t
     # a different seed in the middle of a cycle would mix two draws: refused, the file untouched
     part = tmp_path / "part.pt"
     train(cfg, small_dataset, part, progress=False, stop_at=10)
-    before = part.read_bytes()
+    before, log_before = part.read_bytes(), part.with_suffix(".log.jsonl").read_bytes()
     with pytest.raises(ValueError, match="trained with seed 0"):
         train(cfg, small_dataset, part, seed=3, progress=False, resume=True)
-    assert part.read_bytes() == before
+    assert part.read_bytes() == before and part.with_suffix(".log.jsonl").read_bytes() == log_before
 
 
 def test_idm_finetune_on_refined_latents(tiny_checkpoint, small_dataset, tmp_path):
