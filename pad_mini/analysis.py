@@ -593,15 +593,17 @@ def plot_landscape_sweep(plan, cfg, starts, steps_to_goal):
 # ----------------------------------------------------------------------------------------------
 @torch.no_grad()
 def idm_check(planner, states: States) -> dict:
-    """g(z_t, z_{t+s}) on encoded dataset pairs against the s actions the dataset took between them.
+    """g(z_t, z_{t+k s}) on encoded dataset pairs against the s actions the dataset took after s_t
+    (k = g's ``gap``, 1 in the paper: the actions between the two states).
 
     Returns per-dimension R^2 and MSE, the MSE of always predicting the mean action, and
     ``pred``/``true`` (M, s, A) for plotting.
     """
     s = planner.model.cfg.stride
+    ahead = s * planner.idm.gap                                                             # env steps to g's 2nd input
     z = torch.as_tensor(encode(planner, states.obs))                                        # (N, D)
-    rows = np.concatenate([np.arange(a, b - s) for a, b in states.bounds])                  # t with t+s in episode
-    pred = planner.idm(z[rows].to(planner.device), z[rows + s].to(planner.device)).cpu().numpy()  # (M, s, A)
+    rows = np.concatenate([np.arange(a, b - ahead) for a, b in states.bounds])              # t with t+ks in episode
+    pred = planner.idm(z[rows].to(planner.device), z[rows + ahead].to(planner.device)).cpu().numpy()  # (M, s, A)
     true = states.actions[rows[:, None] + np.arange(s)[None]]                              # (M, s, A)
     pred = np.clip(pred, -1, 1)
     mse = ((pred - true) ** 2).reshape(-1, true.shape[-1]).mean(0)

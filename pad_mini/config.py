@@ -34,6 +34,7 @@ class ModelConfig:
     use_projector: bool = True        # Table 4 / Fig. 2 ablation switch
     goal_dims: str = "full"           # 'full': s_g is the 28-d state (paper); 'cube': only dims 19:28
     idm_hidden: int = 512             # g: MLP with two hidden layers (Sec. 4.5)
+    idm_gap: int = 1                  # g(z_t, z_{t+gap}) -> the s actions after z_t; 1: consecutive latents (Sec. 4.5)
     eta_init: float = 2.5             # learnable step size, init 2.5 (App. B)
 
     @property

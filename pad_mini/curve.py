@@ -63,8 +63,8 @@ def offline_metrics(path, val, n: int = 512, seed: int = 0) -> dict:
     a_true = w.actions[:, 0]                                                       # (B, s, A)
     return dict(plan_error=F.mse_loss(zT, z_clean).item(), copy_error=F.mse_loss(copy, z_clean).item(),
                 rank_true_below_mismatched=(e_true < e_wrong).float().mean().item(),
-                first_action_error_plan=F.mse_loss(idm(z_past[:, -1], zT[:, 0]), a_true).item(),
-                first_action_error_clean=F.mse_loss(idm(z_past[:, -1], z_clean[:, 0]), a_true).item())
+                first_action_error_plan=F.mse_loss(idm(z_past[:, -1], zT[:, idm.gap - 1]), a_true).item(),
+                first_action_error_clean=F.mse_loss(idm(z_past[:, -1], z_clean[:, idm.gap - 1]), a_true).item())
 
 
 def pick_scenes(ds: dict, k: int, n: int, seed: int = 0):

@@ -84,9 +84,12 @@ class Planner:
                     [z.view(E, B, H, D).cpu() for z in keep], z_past.cpu())
 
     def decode(self, z_now: torch.Tensor, z_plan: torch.Tensor, n: int) -> torch.Tensor:
-        """Sec. 4.5: a = g(z_t, z_{t+1}) for the first ``n`` planned transitions -> (E, n*s, A) in [-1, 1]."""
-        E = z_plan.shape[0]
-        n = min(n, z_plan.shape[1])
-        z = torch.cat([z_now[:, None], z_plan[:, :n]], dim=1)                              # (E, n+1, D)
-        a = self.idm(z[:, :-1], z[:, 1:])                                                  # (E, n, s, A)
+        """Sec. 4.5: a = g(z_t, z_{t+1}) for the first ``n`` planned transitions -> (E, n*s, A) in [-1, 1].
+
+        With ``idm_gap = k``: a = g(z_t, z_{t+k}), the s actions after z_t read off the plan k ahead.
+        """
+        E, k = z_plan.shape[0], self.idm.gap
+        n = min(n, z_plan.shape[1] + 1 - k)
+        z = torch.cat([z_now[:, None], z_plan], dim=1)                                     # (E, H+1, D)
+        a = self.idm(z[:, :n], z[:, k:k + n])                                              # (E, n, s, A)
         return a.reshape(E, -1, a.shape[-1]).clamp(-1.0, 1.0)

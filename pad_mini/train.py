@@ -71,10 +71,11 @@ def idm_regression(kind: str):
 
 
 def idm_loss(idm: InverseDynamics, z_past, z_clean, actions, kind: str = "mse"):
-    """g(z_t, z_{t+1}) -> the s actions between them, on detached latents (no gradient to f)."""
+    """g(z_t, z_{t+gap}) -> the s actions after z_t, on detached latents (no gradient to f)."""
+    k = idm.gap                                                         # 1: consecutive latents (Sec. 4.5)
     z = torch.cat([z_past[:, -1:], z_clean], dim=1).detach()            # (B, H+1, D): current, future
-    pred = idm(z[:, :-1], z[:, 1:])                                     # (B, H, s, A)
-    return idm_regression(kind)(pred, actions)
+    pred = idm(z[:, :-k], z[:, k:])                                     # (B, H+1-k, s, A)
+    return idm_regression(kind)(pred, actions[:, :z.shape[1] - k])      # actions (B, H, s, A)
 
 
 def idm_refined_loss(model: PaD, idm: InverseDynamics, z_past, goal, lam, actions, steps: int,
@@ -82,13 +83,14 @@ def idm_refined_loss(model: PaD, idm: InverseDynamics, z_past, goal, lam, action
     """g on what it decodes in closed loop: (f(s_t), the first latent of a plan refined from noise).
 
     The plan is Alg. 2's (z^0 ~ N(0, I), T refinement steps, no second order) with the window's
-    hindsight goal and lambda; the target is the s recorded actions after s_t. A cpu-preset option
+    hindsight goal and lambda; the target is the s recorded actions after s_t (g's second input is
+    the plan's latent ``idm.gap`` transitions ahead). A cpu-preset option
     (``TrainConfig.idm_latents = 'refined'``); the paper trains g on encoded latents only (Sec. 4.5).
     """
     B, H, D = z_past.shape[0], model.cfg.horizon, model.cfg.latent_dim
     z0 = torch.randn(B, H, D, generator=gen).to(z_past)                          # (B, H, D) Alg. 2, line 2
     z_plan = refine(model, z0, z_past, goal, lam, steps, create_graph=False).latents[-1]  # (B, H, D)
-    pred = idm(z_past[:, -1].detach(), z_plan[:, 0].detach())                    # (B, s, A)
+    pred = idm(z_past[:, -1].detach(), z_plan[:, idm.gap - 1].detach())          # (B, s, A)
     return idm_regression(kind)(pred, actions[:, 0])
 
 
@@ -142,7 +144,7 @@ class Trainer:
 
     def load(self, path) -> None:
         ck = load_raw(path, map_location=self.device)
-        if ck["config"]["model"] != self.cfg.to_dict()["model"]:
+        if PaDConfig.from_dict(ck["config"]).model != self.cfg.model:  # fields added since: their defaults
             raise ValueError(f"{path} was trained with preset {ck['config']['name']!r} and another model "
                              f"config; resume it with that preset, or write to a new --out")
         extend = self.cfg.train.steps > ck["config"]["train"]["steps"] and ck["step"] >= ck["config"]["train"]["steps"]
@@ -314,8 +316,11 @@ def train(cfg: PaDConfig, dataset, out, seed: int | None = None, resume: bool = 
 
 
 def finetune_idm(src, dataset, out, latents: str = "refined", steps: int = 2000, seed: int | None = None, device=None,
-                 progress: bool = True, loss: str = "mse") -> Trainer:
+                 progress: bool = True, loss: str = "mse", gap: int | None = None) -> Trainer:
     """A trained run's g fine-tuned again (f, E, p frozen), written to a new ``out`` with src's log.
+
+    ``gap`` given: g(z_t, z_{t+gap}) -> the s actions after z_t, trained afresh (new initialisation
+    and optimiser), also when ``gap`` equals the source's (the control for another gap).
 
     ``python -m pad_mini.train --dataset D --idm-from SRC.pt --idm-latents refined --out NEW.pt``
     """
@@ -328,6 +333,9 @@ def finetune_idm(src, dataset, out, latents: str = "refined", steps: int = 2000,
         raise ValueError(f"idm latents must be 'encoded' or 'refined', not {latents!r}")
     cfg = PaDConfig.from_dict(load_raw(src, map_location="cpu")["config"])
     idm_regression(loss)                                           # a clear error before anything is written
+    new_gap = cfg.model.idm_gap if gap is None else gap
+    if not 1 <= new_gap <= cfg.model.horizon:
+        raise ValueError(f"--idm-gap must be in [1, horizon={cfg.model.horizon}], not {new_gap}")
     cfg = replace(cfg, train=replace(cfg.train, idm_latents=latents, idm_final_steps=steps, idm_loss=loss))
     tr = Trainer(cfg, dataset, out, seed, device)
     if src.with_suffix(".log.jsonl").exists():
@@ -335,6 +343,11 @@ def finetune_idm(src, dataset, out, latents: str = "refined", steps: int = 2000,
     tr.load(src)
     if tr.step < cfg.train.steps:
         raise ValueError(f"{src} stopped at step {tr.step} of {cfg.train.steps}: finish it with --resume first")
+    if gap is not None:  # a fresh g and optimiser for this gap (f, E, p untouched)
+        tr.cfg = replace(cfg, model=replace(cfg.model, idm_gap=new_gap))
+        tr.idm = InverseDynamics(tr.cfg.model).to(tr.device)
+        tr.idm_opt = torch.optim.Adam(tr.idm.parameters(), lr=cfg.train.idm_lr)
+        tr._log({"phase": "idm_reset", "step": tr.step, "idm_gap": new_gap})
     tr.restart_idm()
     tr.run(progress=progress)
     return tr
@@ -364,6 +377,9 @@ def main(argv=None) -> int:
     ap.add_argument("--idm-steps", type=int, default=2000)
     ap.add_argument("--idm-loss", choices=sorted(IDM_LOSSES), default="mse",
                     help="g's regression loss with --idm-from: mse (the mean action) or l1 (the median)")
+    ap.add_argument("--idm-gap", type=int, default=None,
+                    help="with --idm-from: g decodes the s actions after z_t from (z_t, z_{t+gap}), the plan's "
+                         "latent gap transitions ahead (1 in the paper); given, g is trained afresh (default: the source's g, fine-tuned)")
     args = ap.parse_args(argv)
     if args.threads:
         torch.set_num_threads(args.threads)
@@ -383,7 +399,7 @@ def main(argv=None) -> int:
     try:
         if args.idm_from is not None:
             tr = finetune_idm(args.idm_from, args.dataset, args.out, args.idm_latents, args.idm_steps,
-                              args.seed, args.device, loss=args.idm_loss)
+                              args.seed, args.device, loss=args.idm_loss, gap=args.idm_gap)
         else:
             tr = train(cfg, args.dataset, args.out, args.seed, args.resume, args.device, args.stop_at)
     except (FileNotFoundError, FileExistsError, ValueError, FloatingPointError) as e:

@@ -228,3 +228,76 @@ def test_idm_finetune_with_l1_loss_is_recorded(tiny_checkpoint, small_dataset, t
     with pytest.raises(ValueError, match="idm_loss"):
         finetune_idm(src, small_dataset, tmp_path / "bad.pt", steps=5, progress=False, loss="huber")
     assert not (tmp_path / "bad.pt").exists()
+
+
+class _ReadsSecondInput(torch.nn.Module):
+    """A stand-in for g that returns its second input: shows which planned latent g is given."""
+
+    def __init__(self, gap: int):
+        super().__init__()
+        self.gap = gap
+
+    def forward(self, z_t, z_next):
+        return z_next[..., None, :1]                                         # (..., s=1, A=1)
+
+
+@pytest.mark.parametrize("gap", [1, 3])
+def test_idm_gap_pairs_z_t_with_the_latent_gap_ahead(gap):
+    """g(z_t, z_{t+gap}) is trained on the s actions right after z_t, and decodes them from the plan
+    latent gap-1 (the plan starts at z_{t+1}): training and planning read the same pair."""
+    from pad_mini.planner import Planner
+    from pad_mini.train import idm_loss
+
+    H = 6
+    z = torch.arange(H + 1, dtype=torch.float32)[None, :, None]              # (1, H+1, 1): z_t = t
+    actions = (torch.arange(H, dtype=torch.float32) + gap)[None, :, None, None]  # after z_j: the index j+gap
+    g = _ReadsSecondInput(gap)
+    assert idm_loss(g, z[:, :1], z[:, 1:], actions).item() == 0.0            # every pair matched
+    wrong = _ReadsSecondInput(gap)
+    wrong.gap = gap + 1
+    assert idm_loss(wrong, z[:, :1], z[:, 1:], actions).item() > 0.5
+    planner = Planner.__new__(Planner)
+    planner.idm = g
+    a = planner.decode(z[:, 0], z[:, 1:], n=2)                               # (1, 2*s, A)
+    assert a.flatten().tolist() == [min(gap, 1.0), min(gap + 1, 1.0)]        # clipped to [-1, 1]
+    assert torch.equal(planner.decode(z[:, 0] / 10, z[:, 1:] / 10, n=1).flatten(), torch.tensor([gap / 10]))
+
+
+def test_idm_finetune_with_another_gap_trains_a_fresh_g(tiny_checkpoint, small_dataset, tmp_path):
+    """--idm-gap k: a new g on (z_t, z_{t+k}) into a new file; f, E, p and the source untouched;
+    the agent plans with it; a gap outside [1, H] is refused before anything is written."""
+    from pad_mini.agent import load_batch_agent
+
+    src, _ = tiny_checkpoint
+    before = src.read_bytes()
+    out = tmp_path / "gap2.pt"
+    finetune_idm(src, small_dataset, out, latents="encoded", steps=10, progress=False, gap=2)
+    assert src.read_bytes() == before
+    cfg_a, model_a, _, _, _ = load_models(src)
+    cfg, model_b, idm_b, _, _ = load_models(out)
+    assert cfg.model.idm_gap == 2 and idm_b.gap == 2 and cfg_a.model.idm_gap == 1
+    for a, b in zip(model_a.parameters(), model_b.parameters()):
+        assert torch.equal(a, b)
+    assert any(r["phase"] == "idm_reset" and r["idm_gap"] == 2 for r in _log(out))
+    agent = load_batch_agent(out, num_candidates=4)
+    obs = np.zeros((2, cfg.model.obs_dim), np.float32)
+    agent.reset(obs)
+    assert agent.act(obs).shape == (2, cfg.model.action_dim)
+    for bad in (0, cfg.model.horizon + 1):
+        with pytest.raises(ValueError, match="idm-gap"):
+            finetune_idm(src, small_dataset, tmp_path / "bad.pt", steps=5, progress=False, gap=bad)
+        assert not (tmp_path / "bad.pt").exists() and not (tmp_path / "bad.log.jsonl").exists()
+
+
+def test_a_checkpoint_from_before_a_new_config_field_still_resumes(tiny_checkpoint, small_dataset, tmp_path):
+    """Checkpoints written before ``idm_gap`` existed lack it: they load and resume with its default."""
+    src, _ = tiny_checkpoint
+    ck = load_raw(src)
+    del ck["config"]["model"]["idm_gap"]
+    old = tmp_path / "old.pt"
+    torch.save(ck, old)
+    cfg, *_ = load_models(old)
+    assert cfg.model.idm_gap == 1
+    cfg = replace(cfg, train=replace(cfg.train, steps=ck["step"] + 5, idm_final_steps=0))
+    tr = train(cfg, small_dataset, old, progress=False, resume=True)
+    assert tr.step == ck["step"] + 5
