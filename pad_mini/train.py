@@ -36,8 +36,20 @@ def encode_windows(model: PaD, norm: Normalizer, w: Windows, device):
     return z_past, z_clean, norm(w.goal.to(device)), w.lam.to(device)
 
 
+def latent_loss(z, z_clean, first_weight: float = 1.0):
+    """Smooth-L1 between a trajectory (B, H, D) and z_clean (Alg. 1 line 12). ``first_weight`` w
+    weighs the first future latent w times each other one (a weighted mean over positions, so
+    w = 1 is the paper's plain mean); a cpu-preset option, the first transition being the one executed."""
+    if first_weight == 1.0:
+        return F.smooth_l1_loss(z, z_clean)
+    per_pos = F.smooth_l1_loss(z, z_clean, reduction="none").mean(dim=(0, 2))   # (H,)
+    weights = torch.ones_like(per_pos)
+    weights[0] = first_weight
+    return (weights * per_pos).sum() / weights.sum()
+
+
 def pad_loss(model: PaD, norm: Normalizer, w: Windows, gen: torch.Generator, steps: int, device,
-             with_stats: bool = False):
+             with_stats: bool = False, first_weight: float = 1.0):
     """Alg. 1: corrupt, refine T steps (second order), sum of smooth-L1 to z_clean.
 
     Returns ``(loss, stats)``; ``stats`` holds per-step losses (and, with
@@ -46,7 +58,7 @@ def pad_loss(model: PaD, norm: Normalizer, w: Windows, gen: torch.Generator, ste
     z_past, z_clean, goal, lam = encode_windows(model, norm, w, device)
     z0, _ = corrupt(z_clean, gen)                                       # Alg. 1 lines 4-6
     ref = refine(model, z0, z_past, goal, lam, steps, create_graph=True)  # Alg. 1 lines 8-14
-    step_losses = [F.smooth_l1_loss(z, z_clean) for z in ref.latents[1:]]  # Alg. 1 line 12
+    step_losses = [latent_loss(z, z_clean, first_weight) for z in ref.latents[1:]]  # Alg. 1 line 12
     loss = torch.stack(step_losses).sum()
     stats = {f"loss_step{t + 1}": l.item() for t, l in enumerate(step_losses)}
     if with_stats:
@@ -195,7 +207,7 @@ class Trainer:
             self.gen.manual_seed(self.seed_given)
             self.seed = self.seed_given
         self._log({"phase": "extend", "step": self.step, "from_steps": old_steps, "to_steps": tc.steps,
-                   "lr": tc.lr, "lr_min": tc.lr_min, "seed": self.seed})
+                   "lr": tc.lr, "lr_min": tc.lr_min, "first_weight": tc.first_weight, "seed": self.seed})
 
     def restart_idm(self) -> None:
         """Fine-tune g again at the end of ``run()``; earlier g rows stay in the log, marked as such."""
@@ -214,7 +226,7 @@ class Trainer:
         where = f"at step {self.step + 1}; the last good checkpoint is {self.out} (step <= {self.step})"
         try:
             loss, stats, z_past, z_clean = pad_loss(self.model, self.norm, w, self.gen, self.cfg.train.refine_steps,
-                                                    self.device, with_stats)
+                                                    self.device, with_stats, self.cfg.train.first_weight)
         except FloatingPointError as e:  # a non-finite inner gradient (refine_step)
             raise FloatingPointError(f"{e} {where}") from None
         if not torch.isfinite(loss):
@@ -361,6 +373,8 @@ def main(argv=None) -> int:
     ap.add_argument("--batch-size", type=int, default=None)
     ap.add_argument("--lr", type=float, default=None)
     ap.add_argument("--lr-min", type=float, default=None, help="end of the cosine schedule (default: the preset's)")
+    ap.add_argument("--first-weight", type=float, default=None,
+                    help="weight of the first future latent in the loss against 1 for each other (paper: 1)")
     ap.add_argument("--goal-dims", choices=["full", "cube"], default=None)
     ap.add_argument("--no-projector", action="store_true", help="the projector ablation (Table 4)")
     ap.add_argument("--out", required=True, type=Path)
@@ -385,7 +399,7 @@ def main(argv=None) -> int:
         torch.set_num_threads(args.threads)
     cfg = preset(args.preset)
     tr_over = {k: v for k, v in dict(steps=args.steps, batch_size=args.batch_size, lr=args.lr,
-                                        lr_min=args.lr_min).items() if v is not None}
+                                        lr_min=args.lr_min, first_weight=args.first_weight).items() if v is not None}
     m_over = {}
     if args.goal_dims:
         m_over["goal_dims"] = args.goal_dims
@@ -395,6 +409,10 @@ def main(argv=None) -> int:
     if cfg.train.lr_min > cfg.train.lr:
         print(f"error: --lr-min {cfg.train.lr_min:g} is above the learning rate {cfg.train.lr:g}; "
               "the cosine schedule decays from lr to lr_min: pass a smaller --lr-min", file=sys.stderr)
+        return 2
+    if cfg.train.first_weight <= 0:
+        print(f"error: --first-weight {cfg.train.first_weight:g} must be positive (1 = the paper's plain mean)",
+              file=sys.stderr)
         return 2
     try:
         if args.idm_from is not None:

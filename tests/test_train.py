@@ -301,3 +301,19 @@ def test_a_checkpoint_from_before_a_new_config_field_still_resumes(tiny_checkpoi
     cfg = replace(cfg, train=replace(cfg.train, steps=ck["step"] + 5, idm_final_steps=0))
     tr = train(cfg, small_dataset, old, progress=False, resume=True)
     assert tr.step == ck["step"] + 5
+
+
+def test_first_weight_weighs_the_first_future_latent(capsys):
+    """first_weight=1 is the paper's plain smooth-L1 mean; w > 1 moves the loss toward position 1."""
+    from pad_mini.train import latent_loss
+
+    z_clean = torch.zeros(2, 4, 3)                                           # (B, H, D)
+    z = torch.zeros(2, 4, 3)
+    z[:, 0] = 0.5                                                            # error only at the first latent
+    plain = torch.nn.functional.smooth_l1_loss(z, z_clean)
+    assert torch.allclose(latent_loss(z, z_clean), plain)
+    assert torch.allclose(latent_loss(z, z_clean, first_weight=1.0 + 1e-12), plain)
+    per_pos_first = 0.5 * 0.5 ** 2                                           # smooth-L1 below beta=1
+    assert torch.allclose(latent_loss(z, z_clean, first_weight=5.0), torch.tensor(5 * per_pos_first / 8))
+    assert main(["--dataset", "x.npz", "--out", "y.pt", "--first-weight", "0"]) == 2
+    assert "--first-weight 0 must be positive" in capsys.readouterr().err

@@ -1,0 +1,48 @@
+"""Where the noisy plans fail offline: the first planned transition (the only one executed, N=1).
+
+On 2,048 validation windows of the run's own split (RUN@play or RUN@noisy for another), per checkpoint: the plan from pure noise (Alg. 2,
+T refinement steps, the window's own goal and lambda) against the true future, position by position
+(MSE in latent units, beside copying the current latent), and the s actions g decodes after s_t
+from the plan's latent g.gap ahead, per action dimension (x, y, z, yaw, gripper), against those from
+the true latents and against always answering 0 (the recorded actions' second moment).
+Usage: .venv/bin/python data/logs/first_step.py RUN... -> data/results/first_step.json (merged)
+   e.g. noisy-40k-lowlr2 noisy-8k play-40k-idmref  (the play split: data/logs/gen_val_only.py)
+"""
+import json
+import sys
+from pathlib import Path
+
+import torch
+
+from pad_mini import data as data_mod
+from pad_mini.checkpoint import load_models
+from pad_mini.refine import refine
+from pad_mini.relabel import WindowSampler
+from pad_mini.train import encode_windows
+
+torch.set_num_threads(1)
+OUT = Path("data/results/first_step.json")
+out = json.loads(OUT.read_text()) if OUT.exists() else {}
+r3 = lambda t: [round(float(v), 3) for v in t]
+for key in sys.argv[1:]:
+    run, _, split = key.partition("@")
+    val = data_mod.load(f"data/datasets/cube-single-{split or run.split('-')[0]}-v0-val.npz")
+    cfg, model, idm, norm, _ = load_models(f"data/checkpoints/pad_cpu_cube-single-{run}.pt", "cpu")
+    sampler = WindowSampler(val["observations"], val["actions"], data_mod.episode_bounds(val), cfg.model)
+    gen = torch.Generator().manual_seed(0)
+    w = sampler.sample(2048, gen)
+    z_past, z_clean, goal, lam = encode_windows(model, norm, w, "cpu")                  # (B, P, D), (B, H, D)
+    z0 = torch.randn(z_clean.shape, generator=gen)                                       # Alg. 2, line 2
+    zT = refine(model, z0, z_past, goal, lam, cfg.train.refine_steps, create_graph=False).latents[-1]
+    k = idm.gap
+    a = w.actions[:, 0]                                                                  # (B, s, A) after s_t
+    with torch.no_grad():
+        a_plan, a_clean = idm(z_past[:, -1], zT[:, k - 1]), idm(z_past[:, -1], z_clean[:, k - 1])
+    per_dim = lambda x: r3(((x.clamp(-1, 1) - a) ** 2).mean((0, 1)))                      # (A,)
+    pos = lambda z: ((z - z_clean) ** 2).mean((0, 2))                                    # (H,)
+    plan_pos, copy_pos = pos(zT), pos(z_past[:, -1:].expand_as(z_clean))
+    out[key] = dict(idm_gap=k, positions=[1, 6, 12, 24], plan_error=r3(plan_pos[[0, 5, 11, 23]]),
+                    copy_error=r3(copy_pos[[0, 5, 11, 23]]), action_mse_plan=per_dim(a_plan),
+                    action_mse_clean=per_dim(a_clean), action_mse_zero=per_dim(torch.zeros_like(a)))
+    print(key, json.dumps(out[key]), flush=True)
+OUT.write_text(json.dumps(out, indent=1))
