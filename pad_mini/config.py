@@ -121,7 +121,9 @@ def _cpu() -> PaDConfig:
     6 % (8K) -> 4 % (16K) -> 18 % (24K) -> 17 % (32K) -> 11 % (40K): with these 5e-4 restarts noisy
     stops learning to reach the cube; lower-lr cycles from 24K instead, 2e-4 -> 2e-5 then 1e-4 ->
     1e-5 (``data/logs/branch_cpu.sh``, ``--lr``/``--lr-min``), reached 26 % (32K; 20 % with
-    another draw of windows) and 29 % (40K, the shipped noisy file).
+    another draw of windows) and 29 % (40K); 4K more updates at 1e-4 -> 1e-5 with the first future
+    latent weighted 24x in the loss (``first_weight``, E15; the one transition executed, and on noisy
+    data the one the plain loss never learned) reached 43 % (44K, the shipped noisy file).
 
     Every deviation from the paper, and where it comes from ("measured" = this repository's
     benchmarks and data/experiments.md; "lead" = the prototype measurements of issue 6):
@@ -138,6 +140,10 @@ def _cpu() -> PaDConfig:
     - the goal token sees only the cube part of s_g (dims 19:28). Lead: evaluation goals carry a
       random arm pose and a full-state model chased that pose instead of the cube. Success is
       judged on the cube alone. The paper preset keeps the full state.
+    - options measured and left at the paper's values in the preset (data/experiments.md):
+      ``idm_gap`` (g reading the plan k latents ahead; L18-L22: no gain at equal training) and
+      ``first_weight`` (the first future latent weighted in the loss; used for the shipped noisy
+      file's last 4K updates through ``--first-weight 24``, E15; not tried from scratch).
     - planning: B=64 candidates (measured: a call costs ~2 ms per candidate on one core, so the
       paper's B=768 would take ~1.5 s and B=256 ~0.5 s; README "Performance"), replan after
       every planned transition (N=1 = 4 env steps).

@@ -164,6 +164,11 @@ class Trainer:
             raise ValueError(f"{path} was trained with seed {ck['seed']}: resume it without --seed (or with "
                              f"--seed {ck['seed']}); a new seed can start only a new cycle (--steps above "
                              f"{ck['config']['train']['steps']})")
+        ck_weight = ck["config"]["train"].get("first_weight", 1.0)
+        if ck_weight != self.cfg.train.first_weight and not extend:          # before any write
+            raise ValueError(f"{path} is mid-cycle with --first-weight {ck_weight:g}: resume it with that "
+                             f"weight; another weight can start only a new cycle (--steps above "
+                             f"{ck['config']['train']['steps']})")
         self.seed = ck["seed"]
         self.model.load_state_dict(ck["model"])
         self.idm.load_state_dict(ck["idm"])

@@ -317,3 +317,18 @@ def test_first_weight_weighs_the_first_future_latent(capsys):
     assert torch.allclose(latent_loss(z, z_clean, first_weight=5.0), torch.tensor(5 * per_pos_first / 8))
     assert main(["--dataset", "x.npz", "--out", "y.pt", "--first-weight", "0"]) == 2
     assert "--first-weight 0 must be positive" in capsys.readouterr().err
+
+
+def test_a_run_mid_cycle_keeps_its_first_weight(small_dataset, tmp_path):
+    """Resuming a stopped run with another --first-weight is refused before anything is written."""
+    cfg = preset("tiny")
+    cfg = replace(cfg, train=replace(cfg.train, steps=20, log_every=10, idm_final_steps=0, first_weight=4.0))
+    part = tmp_path / "w4.pt"
+    train(cfg, small_dataset, part, seed=0, progress=False, stop_at=10)
+    before, log_before = part.read_bytes(), part.with_suffix(".log.jsonl").read_bytes()
+    plain = replace(cfg, train=replace(cfg.train, first_weight=1.0))
+    with pytest.raises(ValueError, match="first-weight 4"):
+        train(plain, small_dataset, part, progress=False, resume=True)
+    assert part.read_bytes() == before and part.with_suffix(".log.jsonl").read_bytes() == log_before
+    tr = train(cfg, small_dataset, part, progress=False, resume=True)
+    assert tr.step == 20

@@ -6,7 +6,8 @@ T refinement steps, the window's own goal and lambda) against the true future, p
 from the plan's latent g.gap ahead, per action dimension (x, y, z, yaw, gripper), against those from
 the true latents and against always answering 0 (the recorded actions' second moment).
 Usage: .venv/bin/python data/logs/first_step.py RUN... -> data/results/first_step.json (merged)
-   e.g. noisy-40k-lowlr2 noisy-8k play-40k-idmref  (the play split: data/logs/gen_val_only.py)
+   e.g. noisy-40k-lowlr2 noisy-8k play-40k-idmref  (the play split: data/logs/gen_val_only.py);
+   a RUN ending in .pt is a checkpoint path (a snapshot)
 """
 import json
 import sys
@@ -26,8 +27,10 @@ out = json.loads(OUT.read_text()) if OUT.exists() else {}
 r3 = lambda t: [round(float(v), 3) for v in t]
 for key in sys.argv[1:]:
     run, _, split = key.partition("@")
-    val = data_mod.load(f"data/datasets/cube-single-{split or run.split('-')[0]}-v0-val.npz")
-    cfg, model, idm, norm, _ = load_models(f"data/checkpoints/pad_cpu_cube-single-{run}.pt", "cpu")
+    path = Path(run) if run.endswith(".pt") else Path(f"data/checkpoints/pad_cpu_cube-single-{run}.pt")
+    kind = split or path.stem.removeprefix("pad_cpu_cube-single-").split("-")[0]
+    val = data_mod.load(f"data/datasets/cube-single-{kind}-v0-val.npz")
+    cfg, model, idm, norm, _ = load_models(path, "cpu")
     sampler = WindowSampler(val["observations"], val["actions"], data_mod.episode_bounds(val), cfg.model)
     gen = torch.Generator().manual_seed(0)
     w = sampler.sample(2048, gen)
