@@ -1412,10 +1412,11 @@ def is_cycle_run(name: str) -> bool:
 
 
 def branch_of(name: str) -> str:
-    """The lever branch a run belongs to: its tag without a trailing cycle number
-    (``-32k-lowlr``, ``-40k-lowlr2`` -> 'lowlr'; a replicate ``-32k-lowlr-seed1`` -> 'lowlr-seed')."""
+    """The lever branch a run belongs to: its tag without a trailing one-digit cycle number
+    (``-32k-lowlr``, ``-40k-lowlr2`` -> 'lowlr'; a replicate ``-32k-lowlr-seed1`` -> 'lowlr-seed';
+    numbers of two digits name a branch: ``-24k-lowlr16``, ``-32k-lowlr16-2`` -> 'lowlr16')."""
     tag = re.fullmatch(r".*-\d+k-(.+)", name)
-    return re.sub(r"\d+$", "", tag.group(1)) if tag else name
+    return re.sub(r"(-\d|(?<!\d)\d)$", "", tag.group(1)) if tag else name
 
 
 def plot_success_vs_training_time(ax=None):

@@ -85,6 +85,9 @@ def test_success_against_training_time_reads_only_full_protocol_results(tmp_path
     result("pad_cpu_cube-single-play-24k-lowlr2", 170, 0.45)
     result("pad_cpu_cube-single-play-16k-lowlr-seed1", 122, 0.25)
     assert an.branch_of("pad_cpu_cube-single-play-24k-lowlr2") == "lowlr"
+    assert an.branch_of("pad_cpu_cube-single-noisy-24k-lowlr16") == "lowlr16"         # from 16K: its own branch
+    assert an.branch_of("pad_cpu_cube-single-noisy-32k-lowlr16-2") == "lowlr16"
+    assert an.branch_of("pad_cpu_cube-single-noisy-44k-first24") == "first24"
     ax = an.plot_success_vs_training_time()
     branch = {l.get_label(): list(l.get_ydata()) for l in ax.lines if "lever branch" in l.get_label()}
     assert branch == {"ours, play, lever branch 'lowlr'": [35.0, 45.0],
