@@ -22,6 +22,7 @@ import json
 import re
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -47,8 +48,23 @@ def snapshots(run: Path) -> list[Path]:
     return snaps + ([run] if run.exists() else [])
 
 
+@dataclass
+class NoisePlans:
+    """``n`` validation windows of a checkpoint and the plans it refines for them from pure noise."""
+
+    model: object
+    idm: object
+    windows: object           # relabel.Windows
+    z_past: torch.Tensor      # (n, P_max, D)
+    z_clean: torch.Tensor     # (n, H, D) the encoded true future
+    goal: torch.Tensor        # (n, S) normalised
+    lam: torch.Tensor         # (n,)
+    z_plan: torch.Tensor      # (n, H, D) after T refinement steps from z0 ~ N(0, I) (Alg. 2, lines 2-8)
+
+
 @torch.no_grad()
-def offline_metrics(path, val, n: int = 512, seed: int = 0) -> dict:
+def plans_from_noise(path, val, n: int = 512, seed: int = 0) -> NoisePlans:
+    """The offline rungs' common start: windows of ``val`` (a dataset dict or path), planned from noise."""
     cfg, model, idm, norm, _ = load_models(path, "cpu")
     ds = val if isinstance(val, dict) else data_mod.load(val)
     sampler = WindowSampler(ds["observations"], ds["actions"], data_mod.episode_bounds(ds), cfg.model)
@@ -57,6 +73,14 @@ def offline_metrics(path, val, n: int = 512, seed: int = 0) -> dict:
     z_past, z_clean, goal, lam = encode_windows(model, norm, w, "cpu")
     z0 = torch.randn(z_clean.shape, generator=gen)                                 # plan from pure noise
     zT = refine(model, z0, z_past, goal, lam, cfg.train.refine_steps, create_graph=False).latents[-1]
+    return NoisePlans(model, idm, w, z_past, z_clean, goal, lam, zT)
+
+
+@torch.no_grad()
+def offline_metrics(path, val, n: int = 512, seed: int = 0) -> dict:
+    p = plans_from_noise(path, val, n, seed)
+    model, idm, w, z_past, z_clean, goal, lam, zT = (p.model, p.idm, p.windows, p.z_past, p.z_clean,
+                                                     p.goal, p.lam, p.z_plan)
     copy = z_past[:, -1:].expand_as(z_clean)
     e_true = model.energy(z_clean, z_past, goal, lam)
     e_wrong = model.energy(z_clean.roll(1, dims=0), z_past, goal, lam)

@@ -15,11 +15,7 @@ from pathlib import Path
 
 import torch
 
-from pad_mini import data as data_mod
-from pad_mini.checkpoint import load_models
-from pad_mini.refine import refine
-from pad_mini.relabel import WindowSampler
-from pad_mini.train import encode_windows
+from pad_mini.curve import plans_from_noise
 
 torch.set_num_threads(1)
 OUT = Path("data/results/first_step.json")
@@ -29,18 +25,11 @@ for key in sys.argv[1:]:
     run, _, split = key.partition("@")
     path = Path(run) if run.endswith(".pt") else Path(f"data/checkpoints/pad_cpu_cube-single-{run}.pt")
     kind = split or path.stem.removeprefix("pad_cpu_cube-single-").split("-")[0]
-    val = data_mod.load(f"data/datasets/cube-single-{kind}-v0-val.npz")
-    cfg, model, idm, norm, _ = load_models(path, "cpu")
-    sampler = WindowSampler(val["observations"], val["actions"], data_mod.episode_bounds(val), cfg.model)
-    gen = torch.Generator().manual_seed(0)
-    w = sampler.sample(2048, gen)
-    z_past, z_clean, goal, lam = encode_windows(model, norm, w, "cpu")                  # (B, P, D), (B, H, D)
-    z0 = torch.randn(z_clean.shape, generator=gen)                                       # Alg. 2, line 2
-    zT = refine(model, z0, z_past, goal, lam, cfg.train.refine_steps, create_graph=False).latents[-1]
-    k = idm.gap
-    a = w.actions[:, 0]                                                                  # (B, s, A) after s_t
+    p = plans_from_noise(path, f"data/datasets/cube-single-{kind}-v0-val.npz", n=2048, seed=0)
+    z_past, z_clean, zT, k = p.z_past, p.z_clean, p.z_plan, p.idm.gap
+    a = p.windows.actions[:, 0]                                                          # (B, s, A) after s_t
     with torch.no_grad():
-        a_plan, a_clean = idm(z_past[:, -1], zT[:, k - 1]), idm(z_past[:, -1], z_clean[:, k - 1])
+        a_plan, a_clean = p.idm(z_past[:, -1], zT[:, k - 1]), p.idm(z_past[:, -1], z_clean[:, k - 1])
     per_dim = lambda x: r3(((x.clamp(-1, 1) - a) ** 2).mean((0, 1)))                      # (A,)
     pos = lambda z: ((z - z_clean) ** 2).mean((0, 2))                                    # (H,)
     plan_pos, copy_pos = pos(zT), pos(z_past[:, -1:].expand_as(z_clean))
