@@ -102,7 +102,12 @@ def run_episodes(agent: BatchAgent, env_name: str, task: int, seeds: list[int], 
                          # with the gripper touching something (obs[18]): reach, grasp, carry
                          max_lift=float(max_lift[i]), final_dist=final, start_dist=start,
                          min_dist=float(min_dist[i]), displacement=start - final,
-                         min_reach=float(min_reach[i]), contact_steps=int(contact_steps[i])))
+                         min_reach=float(min_reach[i]), contact_steps=int(contact_steps[i]),
+                         # where a near miss ended: the cube's distance to the goal in the table
+                         # plane, its height above the goal, and whether the gripper still held it
+                         final_xy_dist=float(np.linalg.norm(obs[i][CUBE_XYZ][:2] - goals[i][CUBE_XYZ][:2])),
+                         final_height=float(obs[i][CUBE_XYZ][2] - goals[i][CUBE_XYZ][2]),
+                         final_contact=bool(obs[i][CONTACT] > 0.5)))
     return recs, frames
 
 

@@ -97,6 +97,9 @@ def test_evaluate_one_short_episode_end_to_end(tiny_checkpoint, tmp_path):
     # the reach / grasp rungs: closest effector-cube distance and steps in contact
     assert 0.0 <= ep["min_reach"] < 10.0 and 0 <= ep["contact_steps"] <= ep["length"]
     assert res["per_task"]["3"]["contact_rate"] == float(ep["contact_steps"] > 0)
+    # where it ended: the plane and height parts of the final cube-goal distance
+    assert abs(ep["final_xy_dist"] ** 2 + ep["final_height"] ** 2 - ep["final_dist"] ** 2) < 1e-6
+    assert isinstance(ep["final_contact"], bool)
     assert res["overall_success"] == res["per_task"]["3"]["success_rate"]
     assert res["plan_calls"] > 0 and res["git_commit"] and res["config"]["name"] == "tiny"
     assert (tmp_path / "v" / "task3.mp4").exists()
