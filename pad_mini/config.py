@@ -123,7 +123,8 @@ def _cpu() -> PaDConfig:
     1e-5 (``data/logs/branch_cpu.sh``, ``--lr``/``--lr-min``), reached 26 % (32K; 20 % with
     another draw of windows) and 29 % (40K); 4K more updates at 1e-4 -> 1e-5 with the first future
     latent weighted 24x in the loss (``first_weight``, E15; the one transition executed, and on noisy
-    data the one the plain loss never learned) reached 43 % (44K, the shipped noisy file).
+    data the one the plain loss never learned) reached 43 % (44K, E15; the same updates with
+    weight 1: 26 %, E17), and at 2e-4 -> 2e-5 instead 55 % (44K, E20, the shipped noisy file).
 
     Every deviation from the paper, and where it comes from ("measured" = this repository's
     benchmarks and data/experiments.md; "lead" = the prototype measurements of issue 6):
@@ -143,7 +144,7 @@ def _cpu() -> PaDConfig:
     - options measured and left at the paper's values in the preset (data/experiments.md):
       ``idm_gap`` (g reading the plan k latents ahead; L18-L22: no gain at equal training) and
       ``first_weight`` (the first future latent weighted in the loss; used for the shipped noisy
-      file's last 4K updates through ``--first-weight 24``, E15; not tried from scratch).
+      file's last 4K updates through ``--first-weight 24``, E15/E20; not tried from scratch).
     - planning: B=64 candidates (measured: a call costs ~2 ms per candidate on one core, so the
       paper's B=768 would take ~1.5 s and B=256 ~0.5 s; README "Performance"), replan after
       every planned transition (N=1 = 4 env steps).
