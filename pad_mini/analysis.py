@@ -1438,10 +1438,11 @@ def plot_success_vs_training_time(ax=None):
         for r in runs:
             if not is_cycle_run(r["name"]):
                 branches.setdefault(branch_of(r["name"]), []).append(r)
-        for tag, rr in branches.items():  # one branch's successive cycles joined (runs sorted by time)
+        for rr in branches.values():  # one branch's successive cycles joined (runs sorted by time)
+            first_tag = re.fullmatch(r".*-\d+k-(.+)", rr[0]["name"]).group(1)  # as its command named it
             ax.plot([r["train_wall_time_s"] / 60 for r in rr], [100 * r["overall_success"] for r in rr],
                     marker="D", ls=":", mfc="none", c=colors[kind], ms=8,
-                    label=f"ours, {kind}, lever branch '{tag}'")
+                    label=f"ours, {kind}, lever branch '{first_tag}'" + (" ..." if len(rr) > 1 else ""))
         ax.axhline(PUBLISHED_SUCCESS[kind]["PaD"][-1, 0], c=colors[kind], ls=":", lw=1.2,
                    label=f"PaD-{kind}, paper, 9 GPU-hours (published)")
     ax.axhline(PUBLISHED_SUCCESS["play"]["GCIQL"][-1, 0], c="k", ls="-.", lw=1, label="GCIQL on play (published)")

@@ -90,5 +90,6 @@ def test_success_against_training_time_reads_only_full_protocol_results(tmp_path
     assert an.branch_of("pad_cpu_cube-single-noisy-44k-first24") == "first24"
     ax = an.plot_success_vs_training_time()
     branch = {l.get_label(): list(l.get_ydata()) for l in ax.lines if "lever branch" in l.get_label()}
-    assert branch == {"ours, play, lever branch 'lowlr'": [35.0, 45.0],
-                      "ours, play, lever branch 'lowlr-seed'": [25.0]}
+    # labelled by the tag its first run's command gave it ("..." when later cycles join it)
+    assert branch == {"ours, play, lever branch 'lowlr' ...": [35.0, 45.0],
+                      "ours, play, lever branch 'lowlr-seed1'": [25.0]}
