@@ -1,6 +1,7 @@
 """The reach / grasp rungs of evaluation results (evaluate.py records them per episode since the
 fourth session): success, effector within 2 cm of the cube, gripper contact, lift > 2 cm, mean
-displacement toward the goal, median closest effector-cube distance (obs units: x0.1 m).
+displacement toward the goal, median closest effector-cube distance (obs units: x0.1 m); and, for
+results with the end-of-episode fields, how the failures ended (never lifted / held / set down).
 Usage: .venv/bin/python data/logs/reach_summary.py data/results/levers/L1*.json ..."""
 import json
 import sys
@@ -17,3 +18,10 @@ for f in sys.argv[1:]:
     print(f"{f}: success {np.mean([e['success'] for e in eps]):.2f}  within 2 cm {np.mean(reach < 0.2):.2f}  "
           f"contact {np.mean([e['contact_steps'] > 0 for e in eps]):.2f}  lift {np.mean([e['max_lift'] > 0.2 for e in eps]):.2f}  "
           f"displacement {np.mean([e['displacement'] for e in eps]):.2f}  median closest {np.median(reach):.3f}")
+    fails = [e for e in eps if not e["success"]]
+    if fails and "final_contact" in fails[0]:  # the end-of-episode fields (seventh session on)
+        lifted = [e for e in fails if e["max_lift"] > 0.2]
+        down = [e for e in lifted if not e["final_contact"]]
+        print(f"   failures {len(fails)}: never lifted the cube {len(fails) - len(lifted)}, lifted and held it "
+              f"at the end {len(lifted) - len(down)}, lifted and set it down off the goal {len(down)} (median "
+              f"{np.median([e['final_xy_dist'] for e in down]) if down else float('nan'):.2f} away in the table plane)")
