@@ -25,3 +25,6 @@ for f in sys.argv[1:]:
         print(f"   failures {len(fails)}: never lifted the cube {len(fails) - len(lifted)}, lifted and held it "
               f"at the end {len(lifted) - len(down)}, lifted and set it down off the goal {len(down)} (median "
               f"{np.median([e['final_xy_dist'] for e in down]) if down else float('nan'):.2f} away in the table plane)")
+        never = {t: sum(not e["success"] and e["max_lift"] <= 0.2 for e in v["episodes"]) for t, v in d["per_task"].items()}
+        print(f"   never lifted, per task: {never}; set down at (table plane, sorted): "
+              f"{sorted(round(e['final_xy_dist'], 2) for e in down)}")
