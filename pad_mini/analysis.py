@@ -1419,6 +1419,11 @@ def branch_of(name: str) -> str:
     return re.sub(r"(-\d|(?<!\d)\d)$", "", tag.group(1)) if tag else name
 
 
+def inference_refine_steps(res: dict) -> int:
+    """The T a result was planned with (its ``planner`` field; the training T when not recorded)."""
+    return res.get("planner", {}).get("refine_steps", res["config"]["train"].get("refine_steps", 2))
+
+
 def plot_success_vs_training_time(ax=None):
     """Full-protocol success of the cpu runs against training wall time, beside the published numbers."""
     import matplotlib.pyplot as plt
@@ -1427,6 +1432,15 @@ def plot_success_vs_training_time(ax=None):
     colors = {"play": "C0", "noisy": "C1"}
     for kind in KINDS:
         runs = protocol_runs(kind)
+        # a checkpoint planned with more refinement steps than it was trained with (a cpu-preset
+        # inference lever, `--refine-steps`): points of their own, never a vertex of a training line
+        other_t = [r for r in runs if inference_refine_steps(r) != r["config"]["train"].get("refine_steps", 2)]
+        runs = [r for r in runs if r not in other_t]
+        for t in sorted({inference_refine_steps(r) for r in other_t}):
+            rr = [r for r in other_t if inference_refine_steps(r) == t]
+            ax.plot([r["train_wall_time_s"] / 60 for r in rr], [100 * r["overall_success"] for r in rr],
+                    marker={4: "P"}.get(t, "*"), ls="none", c=colors[kind], ms=11,
+                    label=f"ours, {kind}, T={t} at inference")
         line = [r for r in runs if is_cycle_run(r["name"])]
         for idm, marker, ls in (("encoded", "o", "-"), ("refined", "s", "--")):
             rr = [r for r in line if r["idm"] == idm]

@@ -1,7 +1,10 @@
 """Self-describing checkpoints: written atomically, loaded on whatever device is present."""
 from __future__ import annotations
 
+import argparse
 import os
+import sys
+from dataclasses import replace
 from pathlib import Path
 
 import torch
@@ -58,3 +61,53 @@ def load_models(path, device=None):
     except RuntimeError as e:
         raise ValueError(f"{path}: weights do not match its config {cfg.name!r}: {e}") from None
     return cfg, model.eval(), idm.eval(), Normalizer.from_state_dict(ckpt["normalizer"]), ckpt
+
+
+def set_plan_settings(src, dst, **settings) -> dict:
+    """Copy checkpoint ``src`` to ``dst`` with some inference settings (``PlanConfig``) changed.
+
+    The weights, normalizer and training history are copied unchanged; only ``config['plan']``
+    differs, so ``Agent.from_checkpoint(dst)`` plans with the new settings by default. ``dst`` may be
+    ``src`` (replaced atomically). Returns the new plan settings.
+    """
+    ckpt = load_raw(src)
+    cfg = PaDConfig.from_dict(ckpt["config"])
+    known = set(cfg.plan.__dataclass_fields__)
+    bad = set(settings) - known
+    if bad:
+        raise ValueError(f"unknown plan settings {sorted(bad)}; choose from {sorted(known)}")
+    for k, v in settings.items():
+        if not isinstance(v, int) or isinstance(v, bool) or v < (0 if k == "act_steps" else 1):
+            raise ValueError(f"plan setting {k} must be a positive integer (act_steps may be 0), got {v!r}")
+    plan = replace(cfg.plan, **settings)
+    ckpt["config"] = replace(cfg, plan=plan).to_dict()
+    ckpt.setdefault("plan_history", []).append(dict(plan.__dict__))  # what was set, in order
+    save_atomic(ckpt, dst)
+    return dict(plan.__dict__)
+
+
+def main(argv=None) -> int:
+    """``python -m pad_mini.checkpoint set-plan SRC --out DST --refine-steps 4``."""
+    ap = argparse.ArgumentParser(prog="python -m pad_mini.checkpoint",
+                                 description="Change a checkpoint's stored inference settings (Alg. 2).")
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    sp = sub.add_parser("set-plan", help="copy SRC to --out with new plan settings")
+    sp.add_argument("src", type=Path)
+    sp.add_argument("--out", required=True, type=Path, help="may equal SRC (replaced atomically)")
+    for flag in ("num-candidates", "top-k", "refine-steps", "replan-every", "act-steps"):
+        sp.add_argument(f"--{flag}", type=int, default=None)
+    args = ap.parse_args(argv)
+    settings = {k: v for k, v in vars(args).items() if k not in ("cmd", "src", "out") and v is not None}
+    if not settings:
+        ap.error("give at least one setting, e.g. --refine-steps 4")
+    try:
+        plan = set_plan_settings(args.src, args.out, **settings)
+    except (FileNotFoundError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print(f"wrote {args.out} with plan settings {plan}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -124,7 +124,11 @@ def _cpu() -> PaDConfig:
     another draw of windows) and 29 % (40K); 4K more updates at 1e-4 -> 1e-5 with the first future
     latent weighted 24x in the loss (``first_weight``, E15; the one transition executed, and on noisy
     data the one the plain loss never learned) reached 43 % (44K, E15; the same updates with
-    weight 1: 26 %, E17), and at 2e-4 -> 2e-5 instead 55 % (44K, E20, the shipped noisy file).
+    weight 1: 26 %, E17), and at 2e-4 -> 2e-5 instead 55 % (44K, E20, the shipped noisy file); the
+    shipped noisy file plans with T=8 refinement steps, stored in its plan config by ``python -m
+    pad_mini.checkpoint set-plan`` (T=2 / 4 / 8: 55 / 58 / 63 %, E20-T4, E20-T8; on play T=4
+    gave 70 % against 75 %, so play plans with T=2 as trained): a deviation, the paper plans with
+    the training T. This preset itself keeps T=2 at inference.
 
     Every deviation from the paper, and where it comes from ("measured" = this repository's
     benchmarks and data/experiments.md; "lead" = the prototype measurements of issue 6):

@@ -93,3 +93,13 @@ def test_success_against_training_time_reads_only_full_protocol_results(tmp_path
     # labelled by the tag its first run's command gave it ("..." when later cycles join it)
     assert branch == {"ours, play, lever branch 'lowlr' ...": [35.0, 45.0],
                       "ours, play, lever branch 'lowlr-seed1'": [25.0]}
+    # the shipped file planned with T=4 (trained with T=2): a star of its own, in no branch or line
+    result("pad_cpu_cube-single-play-T4", 123, 0.5, idm="refined")
+    res = json.loads((tmp_path / "pad_cpu_cube-single-play-T4.json").read_text())
+    res["planner"] = {"refine_steps": 4}
+    res["config"]["train"]["refine_steps"] = 2
+    (tmp_path / "pad_cpu_cube-single-play-T4.json").write_text(json.dumps(res))
+    ax = an.plot_success_vs_training_time()
+    stars = {l.get_label(): list(l.get_ydata()) for l in ax.lines if "at inference" in l.get_label()}
+    assert stars == {"ours, play, T=4 at inference": [50.0]}
+    assert not any(50.0 in list(l.get_ydata()) for l in ax.lines if "at inference" not in l.get_label())

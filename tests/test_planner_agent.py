@@ -111,6 +111,28 @@ def test_evaluate_rejects_bad_input(tiny_checkpoint, tmp_path):
     assert evaluate_main(["--checkpoint", str(tmp_path / "none.pt"), "--out", str(tmp_path / "r.json")]) == 2
 
 
+def test_set_plan_settings_changes_only_the_plan(tiny_checkpoint, tmp_path):
+    from pad_mini.checkpoint import load_raw, main as checkpoint_main, set_plan_settings
+
+    src = tiny_checkpoint[0]
+    before = src.read_bytes()
+    dst = tmp_path / "t4.pt"
+    assert checkpoint_main(["set-plan", str(src), "--out", str(dst), "--refine-steps", "4"]) == 0
+    assert src.read_bytes() == before                             # the source is never touched
+    a, b = load_raw(src), load_raw(dst)
+    assert b["config"]["plan"]["refine_steps"] == 4 and a["config"]["plan"]["refine_steps"] != 4
+    assert {k: v for k, v in b["config"].items() if k != "plan"} == {k: v for k, v in a["config"].items() if k != "plan"}
+    for part in ("model", "idm"):
+        assert all(torch.equal(a[part][k], b[part][k]) for k in a[part])
+    assert load_batch_agent(dst).planner.cfg.refine_steps == 4    # the agent's default now
+    with pytest.raises(ValueError, match="unknown plan settings"):
+        set_plan_settings(src, dst, refine_step=4)
+    with pytest.raises(ValueError, match="positive integer"):
+        set_plan_settings(src, dst, refine_steps=0)
+    assert load_raw(dst)["config"]["plan"]["refine_steps"] == 4  # a refused change keeps the file
+    assert checkpoint_main(["set-plan", str(tmp_path / "none.pt"), "--out", str(dst), "--top-k", "1"]) == 2
+
+
 @pytest.mark.skipif(not SHIPPED, reason="no shipped checkpoint in data/checkpoints yet")
 @pytest.mark.parametrize("path", SHIPPED, ids=[p.name for p in SHIPPED])
 def test_shipped_checkpoint_loads_and_plans(path):
