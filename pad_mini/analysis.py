@@ -1432,7 +1432,7 @@ def plot_success_vs_training_time(ax=None):
     colors = {"play": "C0", "noisy": "C1"}
     for kind in KINDS:
         runs = protocol_runs(kind)
-        # a checkpoint planned with more refinement steps than it was trained with (a cpu-preset
+        # a checkpoint planned with another number of refinement steps than it was trained with (a cpu-preset
         # inference lever, `--refine-steps`): points of their own, never a vertex of a training line
         other_t = [r for r in runs if inference_refine_steps(r) != r["config"]["train"].get("refine_steps", 2)]
         runs = [r for r in runs if r not in other_t]

@@ -93,7 +93,7 @@ def test_success_against_training_time_reads_only_full_protocol_results(tmp_path
     # labelled by the tag its first run's command gave it ("..." when later cycles join it)
     assert branch == {"ours, play, lever branch 'lowlr' ...": [35.0, 45.0],
                       "ours, play, lever branch 'lowlr-seed1'": [25.0]}
-    # the shipped file planned with T=4 (trained with T=2): a star of its own, in no branch or line
+    # the shipped file planned with T=4 (trained with T=2): a marker of its own, in no branch or line
     result("pad_cpu_cube-single-play-T4", 123, 0.5, idm="refined")
     res = json.loads((tmp_path / "pad_cpu_cube-single-play-T4.json").read_text())
     res["planner"] = {"refine_steps": 4}
