@@ -28,3 +28,5 @@ for f in sys.argv[1:]:
         never = {t: sum(not e["success"] and e["max_lift"] <= 0.2 for e in v["episodes"]) for t, v in d["per_task"].items()}
         print(f"   never lifted, per task: {never}; set down at (table plane, sorted): "
               f"{sorted(round(e['final_xy_dist'], 2) for e in down)}")
+        # min_dist = the cube's closest distance to the goal over the episode (0.4 = the 4 cm bar)
+        print(f"   failures that ever had the cube within 4 cm of the goal: {sum(e['min_dist'] < 0.4 for e in fails)}")
