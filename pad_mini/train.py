@@ -164,11 +164,13 @@ class Trainer:
             raise ValueError(f"{path} was trained with seed {ck['seed']}: resume it without --seed (or with "
                              f"--seed {ck['seed']}); a new seed can start only a new cycle (--steps above "
                              f"{ck['config']['train']['steps']})")
-        ck_weight = ck["config"]["train"].get("first_weight", 1.0)
-        if ck_weight != self.cfg.train.first_weight and not extend:          # before any write
-            raise ValueError(f"{path} is mid-cycle with --first-weight {ck_weight:g}: resume it with that "
-                             f"weight; another weight can start only a new cycle (--steps above "
-                             f"{ck['config']['train']['steps']})")
+        for field, default in (("first_weight", 1.0), ("refine_steps", 2)):   # loss settings: fixed within a cycle
+            ck_value = ck["config"]["train"].get(field, default)
+            if ck_value != getattr(self.cfg.train, field) and not extend:    # before any write
+                flag = "--" + field.replace("_", "-")
+                raise ValueError(f"{path} is mid-cycle with {flag} {ck_value:g}: resume it with that "
+                                 f"value; another value can start only a new cycle (--steps above "
+                                 f"{ck['config']['train']['steps']})")
         self.seed = ck["seed"]
         self.model.load_state_dict(ck["model"])
         self.idm.load_state_dict(ck["idm"])
@@ -212,7 +214,8 @@ class Trainer:
             self.gen.manual_seed(self.seed_given)
             self.seed = self.seed_given
         self._log({"phase": "extend", "step": self.step, "from_steps": old_steps, "to_steps": tc.steps,
-                   "lr": tc.lr, "lr_min": tc.lr_min, "first_weight": tc.first_weight, "seed": self.seed})
+                   "lr": tc.lr, "lr_min": tc.lr_min, "first_weight": tc.first_weight,
+                   "refine_steps": tc.refine_steps, "seed": self.seed})
 
     def restart_idm(self) -> None:
         """Fine-tune g again at the end of ``run()``; earlier g rows stay in the log, marked as such."""
@@ -380,6 +383,9 @@ def main(argv=None) -> int:
     ap.add_argument("--lr-min", type=float, default=None, help="end of the cosine schedule (default: the preset's)")
     ap.add_argument("--first-weight", type=float, default=None,
                     help="weight of the first future latent in the loss against 1 for each other (paper: 1)")
+    ap.add_argument("--refine-steps", type=int, default=None,
+                    help="T refinement steps in the loss (Alg. 1); the stored plan setting follows it, as "
+                         "the paper plans with the training T (default: the preset's)")
     ap.add_argument("--goal-dims", choices=["full", "cube"], default=None)
     ap.add_argument("--no-projector", action="store_true", help="the projector ablation (Table 4)")
     ap.add_argument("--out", required=True, type=Path)
@@ -404,13 +410,19 @@ def main(argv=None) -> int:
         torch.set_num_threads(args.threads)
     cfg = preset(args.preset)
     tr_over = {k: v for k, v in dict(steps=args.steps, batch_size=args.batch_size, lr=args.lr,
-                                        lr_min=args.lr_min, first_weight=args.first_weight).items() if v is not None}
+                                        lr_min=args.lr_min, first_weight=args.first_weight,
+                                        refine_steps=args.refine_steps).items() if v is not None}
     m_over = {}
     if args.goal_dims:
         m_over["goal_dims"] = args.goal_dims
     if args.no_projector:
         m_over["use_projector"] = False
     cfg = replace(cfg, train=replace(cfg.train, **tr_over), model=replace(cfg.model, **m_over))
+    if args.refine_steps is not None:
+        if args.refine_steps < 1:
+            print(f"error: --refine-steps {args.refine_steps} must be at least 1 (the paper's T is 2)", file=sys.stderr)
+            return 2
+        cfg = replace(cfg, plan=replace(cfg.plan, refine_steps=args.refine_steps))  # Sec. 5: same T at inference
     if cfg.train.lr_min > cfg.train.lr:
         print(f"error: --lr-min {cfg.train.lr_min:g} is above the learning rate {cfg.train.lr:g}; "
               "the cosine schedule decays from lr to lr_min: pass a smaller --lr-min", file=sys.stderr)

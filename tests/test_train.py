@@ -332,3 +332,29 @@ def test_a_run_mid_cycle_keeps_its_first_weight(small_dataset, tmp_path):
     assert part.read_bytes() == before and part.with_suffix(".log.jsonl").read_bytes() == log_before
     tr = train(cfg, small_dataset, part, progress=False, resume=True)
     assert tr.step == 20
+
+
+def test_a_new_cycle_can_train_with_more_refinement_steps(small_dataset, tmp_path, capsys):
+    """--resume --steps N --refine-steps 4: the new cycle's loss sums 4 steps (Alg. 1), the plan setting
+    follows (Sec. 5); another T mid-cycle is refused before anything is written; T < 1 is an error."""
+    cfg = preset("tiny")
+    cfg = replace(cfg, train=replace(cfg.train, steps=20, log_every=10, idm_final_steps=0))
+    out = tmp_path / "run.pt"
+    train(cfg, small_dataset, out, progress=False)
+    part = tmp_path / "part.pt"
+    train(cfg, small_dataset, part, progress=False, stop_at=10)
+    before, log_before = part.read_bytes(), part.with_suffix(".log.jsonl").read_bytes()
+    t4 = replace(cfg, train=replace(cfg.train, refine_steps=4))
+    with pytest.raises(ValueError, match="refine-steps 2"):
+        train(t4, small_dataset, part, progress=False, resume=True)
+    assert part.read_bytes() == before and part.with_suffix(".log.jsonl").read_bytes() == log_before
+    assert main(["--dataset", str(small_dataset), "--preset", "tiny", "--steps", "40", "--resume",
+                 "--refine-steps", "4", "--out", str(out)]) == 0
+    ck = torch.load(out, weights_only=False)
+    assert ck["config"]["train"]["refine_steps"] == 4 and ck["config"]["plan"]["refine_steps"] == 4
+    pad = [r for r in _log(out) if r["phase"] == "pad"]
+    assert "loss_step3" not in pad[1] and "loss_step4" in pad[2]     # T=2 in the first cycle, 4 in the new one
+    assert [r["refine_steps"] for r in _log(out) if r["phase"] == "extend"] == [4]
+    capsys.readouterr()
+    assert main(["--dataset", "x.npz", "--out", "y.pt", "--refine-steps", "0"]) == 2
+    assert "--refine-steps 0 must be at least 1" in capsys.readouterr().err
