@@ -86,17 +86,66 @@ def set_plan_settings(src, dst, **settings) -> dict:
     return dict(plan.__dict__)
 
 
+TRAINING_STATE = ("optimizer", "scheduler", "idm_optimizer", "rng")  # what an average has no meaning for
+
+
+def average_weights(srcs, dst) -> dict:
+    """Write to ``dst`` the uniform average of the weights of ``srcs`` (f, E, p, eta and g): a
+    "model soup" (Wortsman et al., 2022) of runs branched from one state; a cpu-preset lever, not
+    the paper's. The sources must share model config, normalizer and dataset; the config (plan
+    settings included) is the first source's. The result plans but cannot be resumed (its optimizer
+    state would be one source's): its ``averaged_from`` names the sources. Returns that list.
+    """
+    srcs, dst = [Path(s) for s in srcs], Path(dst)
+    if len(srcs) < 2:
+        raise ValueError(f"give at least two checkpoints to average, got {len(srcs)}")
+    if dst.exists() or dst.resolve() in {s.resolve() for s in srcs}:
+        raise FileExistsError(f"{dst} exists: choose a new --out (no checkpoint is ever overwritten by an average)")
+    cks = [load_raw(s) for s in srcs]
+    first = cks[0]
+    for s, ck in zip(srcs[1:], cks[1:]):
+        if ck["config"]["model"] != first["config"]["model"]:
+            raise ValueError(f"{s} has another model config than {srcs[0]}: only runs of one preset average")
+        if ck.get("dataset") != first.get("dataset"):
+            raise ValueError(f"{s} was trained on {ck.get('dataset')}, {srcs[0]} on {first.get('dataset')}")
+        n_a, n_b = first["normalizer"], ck["normalizer"]
+        if n_a.keys() != n_b.keys() or not all(torch.equal(torch.as_tensor(n_a[k]), torch.as_tensor(n_b[k])) for k in n_a):
+            raise ValueError(f"{s} has another observation normalizer than {srcs[0]}: train on the same dataset")
+    out = {k: v for k, v in first.items() if k not in TRAINING_STATE}
+    for part in ("model", "idm"):
+        out[part] = {k: (torch.stack([ck[part][k] for ck in cks]).mean(0) if v.is_floating_point() else v)
+                     for k, v in first[part].items()}
+    out["averaged_from"] = [{"path": str(s), "step": ck["step"], "wall_time_s": ck["wall_time_s"]}
+                            for s, ck in zip(srcs, cks)]
+    out["wall_time_s"] = max(ck["wall_time_s"] for ck in cks)  # the longest source; the sum is in averaged_from
+    save_atomic(out, dst)
+    return out["averaged_from"]
+
+
 def main(argv=None) -> int:
-    """``python -m pad_mini.checkpoint set-plan SRC --out DST --refine-steps 4``."""
+    """``python -m pad_mini.checkpoint set-plan SRC --out DST --refine-steps 4``;
+    ``python -m pad_mini.checkpoint average A.pt B.pt ... --out SOUP.pt``."""
     ap = argparse.ArgumentParser(prog="python -m pad_mini.checkpoint",
-                                 description="Change a checkpoint's stored inference settings (Alg. 2).")
+                                 description="Change a checkpoint's stored inference settings (Alg. 2), "
+                                             "or average the weights of several runs.")
     sub = ap.add_subparsers(dest="cmd", required=True)
+    av = sub.add_parser("average", help="write the average of the weights of SRC... to --out")
+    av.add_argument("srcs", type=Path, nargs="+")
+    av.add_argument("--out", required=True, type=Path, help="a new file")
     sp = sub.add_parser("set-plan", help="copy SRC to --out with new plan settings")
     sp.add_argument("src", type=Path)
     sp.add_argument("--out", required=True, type=Path, help="may equal SRC (replaced atomically)")
     for flag in ("num-candidates", "top-k", "refine-steps", "replan-every", "act-steps"):
         sp.add_argument(f"--{flag}", type=int, default=None)
     args = ap.parse_args(argv)
+    if args.cmd == "average":
+        try:
+            average_weights(args.srcs, args.out)
+        except (FileNotFoundError, FileExistsError, ValueError) as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+        print(f"wrote {args.out}: the average of {len(args.srcs)} checkpoints' weights")
+        return 0
     settings = {k: v for k, v in vars(args).items() if k not in ("cmd", "src", "out") and v is not None}
     if not settings:
         ap.error("give at least one setting, e.g. --refine-steps 4")

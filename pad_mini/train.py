@@ -156,6 +156,10 @@ class Trainer:
 
     def load(self, path) -> None:
         ck = load_raw(path, map_location=self.device)
+        if "averaged_from" in ck:
+            raise ValueError(f"{path} is an average of {len(ck['averaged_from'])} checkpoints' weights "
+                             "(`checkpoint average`): it plans but has no optimizer state to resume; "
+                             "resume one of its sources instead")
         if PaDConfig.from_dict(ck["config"]).model != self.cfg.model:  # fields added since: their defaults
             raise ValueError(f"{path} was trained with preset {ck['config']['name']!r} and another model "
                              f"config; resume it with that preset, or write to a new --out")

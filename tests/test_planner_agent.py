@@ -1,5 +1,6 @@
 """Alg. 2, the agent API and the evaluator, end to end on a tiny model trained in fast mode."""
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -8,6 +9,7 @@ import torch
 
 from pad_mini import Agent
 from pad_mini.agent import load_batch_agent
+from pad_mini.config import PaDConfig, preset
 from pad_mini.evaluate import evaluate, main as evaluate_main, run_episodes
 from pad_mini.planner import pad_past
 
@@ -131,6 +133,43 @@ def test_set_plan_settings_changes_only_the_plan(tiny_checkpoint, tmp_path):
         set_plan_settings(src, dst, refine_steps=0)
     assert load_raw(dst)["config"]["plan"]["refine_steps"] == 4  # a refused change keeps the file
     assert checkpoint_main(["set-plan", str(tmp_path / "none.pt"), "--out", str(dst), "--top-k", "1"]) == 2
+
+
+def test_average_weights_is_the_mean_of_sibling_runs_and_plans(tiny_checkpoint, small_dataset, tmp_path, capsys):
+    from pad_mini.checkpoint import average_weights, load_raw, main as checkpoint_main
+    from pad_mini.train import train
+
+    src = tiny_checkpoint[0]
+    before = src.read_bytes()
+    cfg = preset("tiny")
+    cfg = replace(cfg, train=replace(cfg.train, steps=320, lr=1e-3, idm_final_steps=5))
+    other = tmp_path / "branch.pt"                                # a sibling: the same state, 20 more updates
+    other.write_bytes(before)
+    train(cfg, small_dataset, other, progress=False, resume=True)
+    soup = tmp_path / "soup.pt"
+    assert checkpoint_main(["average", str(src), str(other), "--out", str(soup)]) == 0
+    assert src.read_bytes() == before                             # the sources are never touched
+    a, b, m = load_raw(src), load_raw(other), load_raw(soup)
+    for part in ("model", "idm"):
+        for k in a[part]:
+            assert torch.allclose(m[part][k], (a[part][k] + b[part][k]) / 2)
+    assert not torch.equal(a["model"]["eta_raw"], b["model"]["eta_raw"])   # the runs did differ
+    assert [x["step"] for x in m["averaged_from"]] == [300, 320] and "optimizer" not in m
+    agent = load_batch_agent(soup)
+    assert agent.planner.cfg == PaDConfig.from_dict(a["config"]).plan
+    with pytest.raises(ValueError, match="no optimizer state to resume"):
+        train(cfg, small_dataset, soup, progress=False, resume=True)
+    with pytest.raises(FileExistsError, match="choose a new --out"):
+        average_weights([src, other], soup)
+    with pytest.raises(ValueError, match="at least two"):
+        average_weights([src], tmp_path / "one.pt")
+    wide = tmp_path / "wide.pt"                                   # another model config
+    wcfg = preset("tiny")
+    wcfg = replace(wcfg, model=replace(wcfg.model, width=wcfg.model.width * 2), train=replace(wcfg.train, steps=2))
+    train(wcfg, small_dataset, wide, progress=False)
+    capsys.readouterr()
+    assert checkpoint_main(["average", str(src), str(wide), "--out", str(tmp_path / "bad.pt")]) == 2
+    assert "another model config" in capsys.readouterr().err and not (tmp_path / "bad.pt").exists()
 
 
 @pytest.mark.skipif(not SHIPPED, reason="no shipped checkpoint in data/checkpoints yet")
