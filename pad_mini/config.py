@@ -125,10 +125,11 @@ def _cpu() -> PaDConfig:
     latent weighted 24x in the loss (``first_weight``, E15; the one transition executed, and on noisy
     data the one the plain loss never learned) reached 43 % (44K, E15; the same updates with
     weight 1: 26 %, E17), and at 2e-4 -> 2e-5 instead 55 % (44K, E20, the shipped noisy file); the
-    shipped noisy file plans with T=8 refinement steps, stored in its plan config by ``python -m
-    pad_mini.checkpoint set-plan`` (T=2 / 4 / 8: 55 / 58 / 63 %, E20-T4, E20-T8; on play T=4
-    gave 70 % against 75 %, so play plans with T=2 as trained): a deviation, the paper plans with
-    the training T. This preset itself keeps T=2 at inference.
+    shipped files plan with T=8 refinement steps, stored in their plan config by ``python -m
+    pad_mini.checkpoint set-plan`` (noisy T=2 / 4 / 8: 55 / 58 / 63 %, E20-T4, E20-T8; play
+    75 / 70 / 78 %, and 71 against 78 % at T=2 / 8 on eval seed 1; T=12 and 16 were worse on the
+    lever set, L30, L31): a deviation, the paper plans with the training T. This preset itself
+    keeps T=2 at inference.
 
     Every deviation from the paper, and where it comes from ("measured" = this repository's
     benchmarks and data/experiments.md; "lead" = the prototype measurements of issue 6):
