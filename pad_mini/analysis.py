@@ -1453,7 +1453,8 @@ def plot_success_vs_training_time(ax=None):
             if not is_cycle_run(r["name"]):
                 branches.setdefault(branch_of(r["name"]), []).append(r)
         for rr in branches.values():  # one branch's successive cycles joined (runs sorted by time)
-            first_tag = re.fullmatch(r".*-\d+k-(.+)", rr[0]["name"]).group(1)  # as its command named it
+            tagged = re.fullmatch(r".*-\d+k-(.+)", rr[0]["name"])  # as its command named it
+            first_tag = tagged.group(1) if tagged else rr[0]["name"].removeprefix(main_name(kind) + "-")
             ax.plot([r["train_wall_time_s"] / 60 for r in rr], [100 * r["overall_success"] for r in rr],
                     marker="D", ls=":", mfc="none", c=colors[kind], ms=8,
                     label=f"ours, {kind}, lever branch '{first_tag}'" + (" ..." if len(rr) > 1 else ""))

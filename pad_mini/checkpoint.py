@@ -89,12 +89,30 @@ def set_plan_settings(src, dst, **settings) -> dict:
 TRAINING_STATE = ("optimizer", "scheduler", "idm_optimizer", "rng")  # what an average has no meaning for
 
 
+def _shared_training_time(srcs) -> float | None:
+    """The training time the sources share (branches of one run: the last training-log row present,
+    identical, in every source's ``.log.jsonl``), 0.0 if they share none, None if a log is missing."""
+    import json
+
+    rows = []
+    for s in srcs:
+        log = Path(s).with_suffix(".log.jsonl")
+        if not log.exists():
+            return None
+        logged = [json.loads(line) for line in log.read_text().splitlines() if line.strip()]
+        rows.append({(r["step"], r["wall_time_s"], r.get("loss")) for r in logged if r.get("phase") == "pad"})
+    common = set.intersection(*rows)
+    return max((w for _, w, _ in common), default=0.0)
+
+
 def average_weights(srcs, dst) -> dict:
     """Write to ``dst`` the uniform average of the weights of ``srcs`` (f, E, p, eta and g): a
     "model soup" (Wortsman et al., 2022) of runs branched from one state; a cpu-preset lever, not
     the paper's. The sources must share model config, normalizer and dataset; the config (plan
     settings included) is the first source's. The result plans but cannot be resumed (its optimizer
-    state would be one source's): its ``averaged_from`` names the sources. Returns that list.
+    state would be one source's): its ``averaged_from`` names the sources. Its ``wall_time_s`` is
+    the training time behind it, the history the sources share (from their logs) counted once.
+    Returns ``averaged_from``.
     """
     srcs, dst = [Path(s) for s in srcs], Path(dst)
     if len(srcs) < 2:
@@ -117,7 +135,10 @@ def average_weights(srcs, dst) -> dict:
                      for k, v in first[part].items()}
     out["averaged_from"] = [{"path": str(s), "step": ck["step"], "wall_time_s": ck["wall_time_s"]}
                             for s, ck in zip(srcs, cks)]
-    out["wall_time_s"] = max(ck["wall_time_s"] for ck in cks)  # the longest source; the sum is in averaged_from
+    shared = _shared_training_time(srcs)
+    # the training time behind the average: the shared history once, plus what each source added to it
+    out["wall_time_s"] = (shared or 0.0) + sum(ck["wall_time_s"] - (shared or 0.0) for ck in cks)
+    out["shared_wall_time_s"] = shared          # None: no logs to find it, so each source counted whole
     save_atomic(out, dst)
     return out["averaged_from"]
 

@@ -145,6 +145,7 @@ def test_average_weights_is_the_mean_of_sibling_runs_and_plans(tiny_checkpoint, 
     cfg = replace(cfg, train=replace(cfg.train, steps=320, lr=1e-3, idm_final_steps=5))
     other = tmp_path / "branch.pt"                                # a sibling: the same state, 20 more updates
     other.write_bytes(before)
+    other.with_suffix(".log.jsonl").write_bytes(src.with_suffix(".log.jsonl").read_bytes())  # as branch_cpu.sh does
     train(cfg, small_dataset, other, progress=False, resume=True)
     soup = tmp_path / "soup.pt"
     assert checkpoint_main(["average", str(src), str(other), "--out", str(soup)]) == 0
@@ -155,6 +156,9 @@ def test_average_weights_is_the_mean_of_sibling_runs_and_plans(tiny_checkpoint, 
             assert torch.allclose(m[part][k], (a[part][k] + b[part][k]) / 2)
     assert not torch.equal(a["model"]["eta_raw"], b["model"]["eta_raw"])   # the runs did differ
     assert [x["step"] for x in m["averaged_from"]] == [300, 320] and "optimizer" not in m
+    # the shared 300 updates counted once: the child's own time plus what the parent added after its last log row
+    assert a["wall_time_s"] - 5 < m["shared_wall_time_s"] <= a["wall_time_s"]
+    assert m["wall_time_s"] == pytest.approx(a["wall_time_s"] + b["wall_time_s"] - m["shared_wall_time_s"])
     agent = load_batch_agent(soup)
     assert agent.planner.cfg == PaDConfig.from_dict(a["config"]).plan
     with pytest.raises(ValueError, match="no optimizer state to resume"):
