@@ -156,7 +156,7 @@ def test_average_weights_is_the_mean_of_sibling_runs_and_plans(tiny_checkpoint, 
             assert torch.allclose(m[part][k], (a[part][k] + b[part][k]) / 2)
     assert not torch.equal(a["model"]["eta_raw"], b["model"]["eta_raw"])   # the runs did differ
     assert [x["step"] for x in m["averaged_from"]] == [300, 320] and "optimizer" not in m
-    # the shared 300 updates counted once: the child's own time plus what the parent added after its last log row
+    # the shared history (up to the parent's last logged row) counted once, not twice
     assert a["wall_time_s"] - 5 < m["shared_wall_time_s"] <= a["wall_time_s"]
     assert m["wall_time_s"] == pytest.approx(a["wall_time_s"] + b["wall_time_s"] - m["shared_wall_time_s"])
     agent = load_batch_agent(soup)

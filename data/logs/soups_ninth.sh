@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The ninth session's weight averages (experiments.md S1, L32-L34, L37): build each, store T=8, and run the
 # lever set on it (S1's protocol runs: data/logs/eval_run.sh pad_cpu_cube-single-noisy-soup3 [--seed 1 --out ...]).
-# Usage: data/logs/soups_ninth.sh   (the sources: E20, E21, E20s, E24, from their branch_cpu.sh commands)
+# Usage: data/logs/soups_ninth.sh   (the sources: E20, E21, E20s, E24, E25, from their branch_cpu.sh commands)
 set -e
 cd "$(dirname "$0")/../.."
 P=data/checkpoints/pad_cpu_cube-single-noisy
