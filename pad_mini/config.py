@@ -126,7 +126,7 @@ def _cpu() -> PaDConfig:
     data the one the plain loss never learned) reached 43 % (44K, E15; the same updates with
     weight 1: 26 %, E17), and at 2e-4 -> 2e-5 instead 55 % (44K, E20); the shipped noisy file is
     the weight average of E20 and two sibling branches (S1, ``python -m pad_mini.checkpoint average``:
-    69 % at T=8, E20 alone 63 %); the
+    69 % at T=8; E20 alone 63 %, E20s alone 68 %); the
     shipped files plan with T=8 refinement steps, stored in their plan config by ``python -m
     pad_mini.checkpoint set-plan`` (noisy T=2 / 4 / 8: 55 / 58 / 63 %, E20-T4, E20-T8; play
     75 / 70 / 78 %, and 71 against 78 % at T=2 / 8 on eval seed 1; T=12 and 16 were worse on the
