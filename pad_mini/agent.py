@@ -16,7 +16,7 @@ import numpy as np
 import torch
 
 from .checkpoint import load_models
-from .planner import Plan, Planner
+from .planner import Plan, Planner, shift_plan
 
 
 class BatchAgent:
@@ -25,6 +25,10 @@ class BatchAgent:
     def __init__(self, planner: Planner, stride: int, max_past: int):
         self.planner, self.stride, self.max_past = planner, stride, max_past
         self.history_len = (max_past - 1) * stride + 1  # raw observations the strided past needs
+        cfg = planner.cfg
+        if cfg.warm_start and cfg.act_steps and cfg.act_steps != cfg.replan_every * stride:
+            raise ValueError(f"warm_start needs whole planned transitions executed (act_steps 0 or "
+                             f"{cfg.replan_every * stride}), got act_steps={cfg.act_steps}: set one of them to 0")
         self.last_plan: Plan | None = None
         self.plan_calls, self.plan_time_s = 0, 0.0
         self.reset(np.zeros((0, planner.model.cfg.obs_dim)))
@@ -35,12 +39,23 @@ class BatchAgent:
         E = len(self.goals)
         self.hist = [deque(maxlen=self.history_len) for _ in range(E)]
         self.queue = [deque() for _ in range(E)]
+        self.prev = [None] * E  # each env's last plan (H, D), for ``warm_start``; none at an episode start
 
     def _past(self, i: int) -> torch.Tensor:
         """The strided past window of env i: states t-(P-1)s ... t, the current one last."""
         h = list(self.hist[i])
         idx = list(range(len(h) - 1, -1, -self.stride))[: self.max_past][::-1]
         return torch.as_tensor(np.stack([h[j] for j in idx]), dtype=torch.float32)  # (P, S)
+
+    def _warm(self, need: list) -> torch.Tensor | None:
+        """The previous plans of envs ``need``, shifted by the N transitions executed since (NaN: none)."""
+        cfg = self.planner.cfg
+        if not cfg.warm_start:
+            return None
+        mc = self.planner.model.cfg
+        nan = torch.full((mc.horizon, mc.latent_dim), float("nan"))
+        prev = torch.stack([nan if self.prev[i] is None else self.prev[i] for i in need])  # (E', H, D)
+        return shift_plan(prev, cfg.replan_every)
 
     def act(self, obs: np.ndarray, active=None) -> np.ndarray:
         """obs (E, S) -> actions (E, A). ``active`` (E,) bool: envs still running (others get zeros)."""
@@ -55,14 +70,16 @@ class BatchAgent:
             pasts = [self._past(i) for i in need]
             P = min(p.shape[0] for p in pasts)  # equal unless episodes started at different times
             past = torch.stack([p[-P:] for p in pasts])                            # (E', P, S)
+            warm = self._warm(need)                                                  # (E', H, D) or None
             t0 = time.perf_counter()
-            plan = self.planner.plan(past, self.goals[need], record=False)
+            plan = self.planner.plan(past, self.goals[need], record=False, warm=warm)
             self.plan_time_s += time.perf_counter() - t0
             self.plan_calls += 1
             self.last_plan = plan
             n_act = self.planner.cfg.act_steps or plan.actions.shape[1]                # env steps before replanning
             for j, i in enumerate(need):
                 self.queue[i].extend(plan.actions[j, :n_act].numpy())
+                self.prev[i] = plan.z_plan[j]
         out = np.zeros((E, self.planner.model.cfg.action_dim), dtype=np.float32)
         for i in np.flatnonzero(active):
             out[i] = self.queue[i].popleft()
@@ -102,7 +119,7 @@ class Agent:
 
 
 def load_batch_agent(path, device=None, seed: int = 0, **planner_overrides) -> BatchAgent:
-    """A BatchAgent from a checkpoint; overrides: num_candidates, top_k, refine_steps, replan_every, act_steps."""
+    """A BatchAgent from a checkpoint; overrides: num_candidates, top_k, refine_steps, replan_every, act_steps, warm_start."""
     cfg, model, idm, norm, _ = load_models(path, device)
     known = set(cfg.plan.__dataclass_fields__)
     bad = set(planner_overrides) - known

@@ -77,8 +77,8 @@ def set_plan_settings(src, dst, **settings) -> dict:
     if bad:
         raise ValueError(f"unknown plan settings {sorted(bad)}; choose from {sorted(known)}")
     for k, v in settings.items():
-        if not isinstance(v, int) or isinstance(v, bool) or v < (0 if k == "act_steps" else 1):
-            raise ValueError(f"plan setting {k} must be a positive integer (act_steps may be 0), got {v!r}")
+        if not isinstance(v, int) or isinstance(v, bool) or v < (0 if k in ("act_steps", "warm_start") else 1):
+            raise ValueError(f"plan setting {k} must be a positive integer (act_steps, warm_start may be 0), got {v!r}")
     plan = replace(cfg.plan, **settings)
     ckpt["config"] = replace(cfg, plan=plan).to_dict()
     ckpt.setdefault("plan_history", []).append(dict(plan.__dict__))  # what was set, in order
@@ -156,7 +156,7 @@ def main(argv=None) -> int:
     sp = sub.add_parser("set-plan", help="copy SRC to --out with new plan settings")
     sp.add_argument("src", type=Path)
     sp.add_argument("--out", required=True, type=Path, help="may equal SRC (replaced atomically)")
-    for flag in ("num-candidates", "top-k", "refine-steps", "replan-every", "act-steps"):
+    for flag in ("num-candidates", "top-k", "refine-steps", "replan-every", "act-steps", "warm-start"):
         sp.add_argument(f"--{flag}", type=int, default=None)
     args = ap.parse_args(argv)
     if args.cmd == "average":

@@ -77,6 +77,9 @@ class PlanConfig:
     replan_every: int = 1             # N planned transitions executed before replanning (Sec. 5)
     act_steps: int = 0                # env actions executed before replanning; 0: all N*s decoded ones.
                                       # With s > 1, 1 replans every env step (the paper's N=1 at s=1)
+    warm_start: int = 0               # candidates (of B) started from the previous plan, shifted by the
+                                      # N executed transitions and corrupted as in training (Sec. 4.3);
+                                      # the others from noise (Alg. 2, line 2). Paper: 0 (all from noise)
 
 
 @dataclass

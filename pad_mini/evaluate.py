@@ -181,6 +181,8 @@ def main(argv=None) -> int:
     ap.add_argument("--replan-every", type=int, default=None)
     ap.add_argument("--act-steps", type=int, default=None,
                     help="env actions executed per plan (default: all N*s decoded; 1: replan every env step)")
+    ap.add_argument("--warm-start", type=int, default=None,
+                    help="candidates started from the previous plan (default: the checkpoint's; paper: 0)")
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--out", required=True, type=Path)
     args = ap.parse_args(argv)
@@ -192,7 +194,7 @@ def main(argv=None) -> int:
         res = evaluate(args.checkpoint, args.episodes, args.tasks, args.seed, args.video_dir, args.env,
                        args.envs, num_candidates=args.num_candidates, top_k=args.top_k,
                        refine_steps=args.refine_steps, replan_every=args.replan_every,
-                       act_steps=args.act_steps)
+                       act_steps=args.act_steps, warm_start=args.warm_start)
     except (FileNotFoundError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -51,10 +51,13 @@ class Planner:
         self.device = next(model.parameters()).device
         self.gen = generator or torch.Generator(device="cpu").manual_seed(0)
 
-    def plan(self, past_obs: torch.Tensor, goal_obs: torch.Tensor, record: bool = True) -> Plan:
+    def plan(self, past_obs: torch.Tensor, goal_obs: torch.Tensor, record: bool = True,
+             warm: torch.Tensor | None = None) -> Plan:
         """past_obs (E, P, S) raw strided past states ending with the current one; goal_obs (E, S).
 
         ``record=False`` keeps only the first and last latents (cheaper in closed loop).
+        ``warm`` (E, H, D): each env's previous plan, already shifted to start now (``shift_plan``),
+        or NaN rows where an env has none; used only when ``cfg.warm_start`` > 0.
         """
         mc, pc = self.model.cfg, self.cfg
         E, B, K = past_obs.shape[0], pc.num_candidates, min(pc.top_k, pc.num_candidates)
@@ -67,6 +70,8 @@ class Planner:
         goal_b = goal.repeat_interleave(B, dim=0)                                          # (E*B, S)
         z0 = torch.randn(E * B, H, D, generator=self.gen).to(dev)                          # Alg. 2, line 2
         lam = torch.rand(E * B, generator=self.gen).to(dev)                                # Alg. 2, line 3
+        if pc.warm_start and warm is not None:
+            z0 = self.warm_init(z0.view(E, B, H, D), warm.to(dev)).view(E * B, H, D)
         ref = refine(self.model, z0, z_past_b, goal_b, lam, pc.refine_steps, create_graph=False)  # lines 4-8
         zT = ref.latents[-1]                                                               # (E*B, H, D)
         with torch.no_grad():
@@ -83,6 +88,24 @@ class Planner:
         return Plan(chosen.cpu(), z_plan.cpu(), actions.cpu(), lam_eb.cpu(), energy.cpu(), top.cpu(),
                     [z.view(E, B, H, D).cpu() for z in keep], z_past.cpu())
 
+    def warm_init(self, z0: torch.Tensor, warm: torch.Tensor) -> torch.Tensor:
+        """Start the first ``warm_start`` candidates of each env from its previous plan (a deviation).
+
+        z0 (E, B, H, D) noise, warm (E, H, D) shifted previous plans (NaN: none) -> (E, B, H, D).
+        Each warm candidate is the previous plan corrupted as a training window is (Sec. 4.3:
+        sqrt(beta) z + sqrt(1 - beta) eps, beta ~ U(0, 1)), so refinement starts inside the
+        distribution it was trained on; the other candidates stay pure noise (Alg. 2, line 2).
+        """
+        W = min(self.cfg.warm_start, z0.shape[1])
+        has = ~torch.isnan(warm).flatten(1).any(1)                                         # (E,)
+        if W == 0 or not has.any():
+            return z0
+        beta = torch.rand(z0.shape[0], W, 1, 1, generator=self.gen).to(z0)                # (E, W, 1, 1)
+        z_w = beta.sqrt() * warm[:, None].nan_to_num() + (1 - beta).sqrt() * z0[:, :W]     # (E, W, H, D)
+        z0 = z0.clone()
+        z0[has, :W] = z_w[has]
+        return z0
+
     def decode(self, z_now: torch.Tensor, z_plan: torch.Tensor, n: int) -> torch.Tensor:
         """Sec. 4.5: a = g(z_t, z_{t+1}) for the first ``n`` planned transitions -> (E, n*s, A) in [-1, 1].
 
@@ -93,3 +116,10 @@ class Planner:
         z = torch.cat([z_now[:, None], z_plan], dim=1)                                     # (E, H+1, D)
         a = self.idm(z[:, :n], z[:, k:k + n])                                              # (E, n, s, A)
         return a.reshape(E, -1, a.shape[-1]).clamp(-1.0, 1.0)
+
+
+def shift_plan(z_plan: torch.Tensor, n: int) -> torch.Tensor:
+    """A plan (E, H, D) advanced by the ``n`` transitions executed since: drop its first ``n``
+    latents and repeat its last one at the end -> (E, H, D), the warm start of the next call."""
+    n = min(n, z_plan.shape[1] - 1)
+    return torch.cat([z_plan[:, n:], z_plan[:, -1:].expand(-1, n, -1)], dim=1)

@@ -11,7 +11,7 @@ from pad_mini import Agent
 from pad_mini.agent import load_batch_agent
 from pad_mini.config import PaDConfig, preset
 from pad_mini.evaluate import evaluate, main as evaluate_main, run_episodes
-from pad_mini.planner import pad_past
+from pad_mini.planner import pad_past, shift_plan
 
 SHIPPED = sorted(Path(__file__).parents[1].glob("data/checkpoints/pad_*.pt"))
 
@@ -76,6 +76,40 @@ def test_act_steps_replans_every_env_step(tiny_checkpoint):
         assert np.allclose(a, agent.last_plan.actions[0, 0].numpy())
         obs, *_ = env.step(a)
     assert agent._agent.plan_calls == 5
+
+
+def test_shift_plan_drops_the_executed_transitions():
+    z = torch.arange(4.0)[None, :, None]  # (1, H=4, 1)
+    assert shift_plan(z, 1).flatten().tolist() == [1.0, 2.0, 3.0, 3.0]
+    assert shift_plan(z, 2).flatten().tolist() == [2.0, 3.0, 3.0, 3.0]
+
+
+def test_warm_start_seeds_candidates_from_the_previous_plan(tiny_checkpoint):
+    """warm_start=W: W candidates per env start near its shifted previous plan, the rest from noise."""
+    from pad_mini.envs import make_eval_env
+
+    agent = load_batch_agent(tiny_checkpoint[0], seed=0, num_candidates=8, warm_start=3)
+    pl, s = agent.planner, agent.stride
+    z0 = torch.randn(2, 8, pl.model.cfg.horizon, pl.model.cfg.latent_dim)
+    warm = torch.full(z0.shape[:1] + z0.shape[2:], float("nan"))
+    warm[1] = 5.0                                              # env 0 has no previous plan, env 1 has one
+    out = pl.warm_init(z0, warm)
+    assert torch.equal(out[0], z0[0]) and torch.equal(out[1, 3:], z0[1, 3:])
+    assert not torch.equal(out[1, :3], z0[1, :3])
+    # each warm candidate is sqrt(beta) * plan + sqrt(1 - beta) * noise for one beta in [0, 1]
+    for w in range(3):
+        basis = torch.stack([torch.full_like(z0[1, w], 5.0).flatten(), z0[1, w].flatten()], 1)
+        a, c = torch.linalg.lstsq(basis, out[1, w].flatten()[:, None]).solution.flatten()
+        assert torch.allclose(basis @ torch.stack([a, c]), out[1, w].flatten(), atol=1e-4)
+        assert a >= 0 and c >= 0 and abs(a ** 2 + c ** 2 - 1) < 1e-3
+    env = make_eval_env("cube-single-play-v0")
+    obs, info = env.reset(seed=0, options=dict(task_id=1))
+    agent.reset(info["goal"][None])
+    for _ in range(2 * s):                                     # two plans: the second one is warm-started
+        obs, *_ = env.step(agent.act(obs[None])[0])
+    assert agent.plan_calls == 2 and agent.prev[0] is not None
+    with pytest.raises(ValueError, match="warm_start needs whole planned transitions"):
+        load_batch_agent(tiny_checkpoint[0], num_candidates=8, warm_start=3, act_steps=1)
 
 
 def test_same_seed_same_episodes(tiny_checkpoint):
