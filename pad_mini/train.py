@@ -221,6 +221,33 @@ class Trainer:
                    "lr": tc.lr, "lr_min": tc.lr_min, "first_weight": tc.first_weight,
                    "refine_steps": tc.refine_steps, "seed": self.seed})
 
+    def init_from(self, path) -> None:
+        """A new cycle from the weights of ``path`` (any finished run, or a ``checkpoint average``):
+        f, E, p, eta, g and the normalizer are loaded, the optimizers start afresh, and the cosine
+        schedule runs ``cfg.train.lr -> lr_min`` from the source's step to ``cfg.train.steps``; g is
+        fine-tuned again at the end, as after ``--resume --steps N``. A cpu-preset lever (the paper
+        trains one run from scratch); the training time behind the source is carried on."""
+        ck = load_raw(path, map_location=self.device)
+        if PaDConfig.from_dict(ck["config"]).model != self.cfg.model:
+            raise ValueError(f"{path} has another model config than preset {self.cfg.name!r}: "
+                             "start from a checkpoint of that preset")
+        if Path(str(ck.get("dataset", ""))).name != Path(self.dataset_path).name:
+            raise ValueError(f"{path} was trained on {ck.get('dataset')}, not {self.dataset_path}: "
+                             "give its dataset with --dataset")
+        if self.cfg.train.steps <= ck["step"]:
+            raise ValueError(f"{path} is at step {ck['step']}: --steps must be above it (the new cycle's end)")
+        self.model.load_state_dict(ck["model"])
+        self.idm.load_state_dict(ck["idm"])
+        self.norm = Normalizer.from_state_dict(ck["normalizer"])
+        self.step, self.idm_step, self.wall = ck["step"], 0, ck["wall_time_s"]
+        tc = self.cfg.train
+        self.sched = torch.optim.lr_scheduler.CosineAnnealingLR(self.opt, T_max=tc.steps - self.step,
+                                                                eta_min=tc.lr_min)
+        self._log({"phase": "init_from", "step": self.step, "source": str(path),
+                   "averaged_from": ck.get("averaged_from"), "to_steps": tc.steps, "lr": tc.lr,
+                   "lr_min": tc.lr_min, "first_weight": tc.first_weight,
+                   "refine_steps": tc.refine_steps, "seed": self.seed})
+
     def restart_idm(self) -> None:
         """Fine-tune g again at the end of ``run()``; earlier g rows stay in the log, marked as such."""
         self.idm_step = 0
@@ -328,13 +355,18 @@ class Trainer:
 
 
 def train(cfg: PaDConfig, dataset, out, seed: int | None = None, resume: bool = False, device=None,
-          stop_at: int | None = None, progress: bool = True, callback=None) -> Trainer:
-    """Python entry point (notebooks, tests): build a Trainer, optionally resume, run."""
+          stop_at: int | None = None, progress: bool = True, callback=None, init_from=None) -> Trainer:
+    """Python entry point (notebooks, tests): build a Trainer, optionally resume (or start a new
+    cycle from another checkpoint's weights, ``init_from``), run."""
+    if resume and init_from is not None:
+        raise ValueError("give either --resume (continue --out) or --init-from (a new run from weights), not both")
     tr = Trainer(cfg, dataset, out, seed, device)
     if resume:
         tr.load(out)
     elif Path(out).exists():
         raise FileExistsError(f"{out} exists: pass resume=True (--resume) to continue it, or choose a new out")
+    if init_from is not None:
+        tr.init_from(init_from)
     tr.run(stop_at=stop_at, progress=progress, callback=callback)
     return tr
 
@@ -397,6 +429,9 @@ def main(argv=None) -> int:
                     help="window draws and init (default 0; on --resume the checkpoint's; a new seed "
                          "with --resume --steps N draws the new cycle's windows anew)")
     ap.add_argument("--resume", action="store_true", help="continue the run stored in --out")
+    ap.add_argument("--init-from", type=Path, default=None,
+                    help="a new run (--out) from the weights of this checkpoint, e.g. a `checkpoint average`: "
+                         "fresh optimizers, one cosine cycle from its step to --steps")
     ap.add_argument("--stop-at", type=int, default=None, help="stop (with a checkpoint) at this step")
     ap.add_argument("--threads", type=int, default=None, help="torch CPU threads")
     ap.add_argument("--device", default=None)
@@ -440,7 +475,8 @@ def main(argv=None) -> int:
             tr = finetune_idm(args.idm_from, args.dataset, args.out, args.idm_latents, args.idm_steps,
                               args.seed, args.device, loss=args.idm_loss, gap=args.idm_gap)
         else:
-            tr = train(cfg, args.dataset, args.out, args.seed, args.resume, args.device, args.stop_at)
+            tr = train(cfg, args.dataset, args.out, args.seed, args.resume, args.device, args.stop_at,
+                       init_from=args.init_from)
     except (FileNotFoundError, FileExistsError, ValueError, FloatingPointError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -358,3 +358,38 @@ def test_a_new_cycle_can_train_with_more_refinement_steps(small_dataset, tmp_pat
     capsys.readouterr()
     assert main(["--dataset", "x.npz", "--out", "y.pt", "--refine-steps", "0"]) == 2
     assert "--refine-steps 0 must be at least 1" in capsys.readouterr().err
+
+
+def test_a_new_run_starts_from_an_average_of_siblings(small_dataset, tmp_path, capsys):
+    """--init-from SOUP: the soup's weights, fresh optimizers, one cycle from its step; the sources untouched."""
+    from pad_mini.checkpoint import average_weights
+
+    cfg = preset("tiny")
+    cfg = replace(cfg, train=replace(cfg.train, steps=20, log_every=10, idm_final_steps=10))
+    a, b, soup = tmp_path / "a.pt", tmp_path / "b.pt", tmp_path / "soup.pt"
+    train(cfg, small_dataset, a, seed=0, progress=False)
+    train(cfg, small_dataset, b, seed=1, progress=False)
+    average_weights([a, b], soup)
+    before = {p: p.read_bytes() for p in (a, b, soup)}
+    out = tmp_path / "tuned.pt"
+    cycle = replace(cfg, train=replace(cfg.train, steps=30, lr=2e-4, lr_min=2e-5))
+    tr = train(cycle, small_dataset, out, seed=3, progress=False, init_from=soup)
+    assert tr.step == 30 and tr.idm_step == 10
+    rows = _log(out)
+    start = [r for r in rows if r["phase"] == "init_from"]
+    assert len(start) == 1 and start[0]["step"] == 20 and start[0]["source"] == str(soup)
+    assert [s["path"] for s in start[0]["averaged_from"]] == [str(a), str(b)]
+    pad = [r for r in rows if r["phase"] == "pad"]
+    assert [r["step"] for r in pad] == [30] and pad[0]["lr"] == pytest.approx(2e-5)
+    assert load_raw(out)["wall_time_s"] > load_raw(soup)["wall_time_s"]   # the soup's training time carried on
+    assert all(p.read_bytes() == before[p] for p in before)
+    # the soup's weights are where the new run started: 0 steps of training reproduce them
+    same = replace(cfg, train=replace(cfg.train, steps=21, lr=1e-12, lr_min=1e-12, idm_final_steps=0))
+    z = train(same, small_dataset, tmp_path / "zero.pt", progress=False, init_from=soup).model.state_dict()
+    src = load_raw(soup)["model"]
+    assert all(torch.allclose(z[k].float(), src[k].float(), atol=1e-6) for k in src)
+    for argv, msg in (([], "must be above it"), (["--resume"], "not both")):
+        code = main(["--dataset", str(small_dataset), "--preset", "tiny", "--steps", "20", "--init-from",
+                     str(soup), "--out", str(tmp_path / "bad.pt"), *argv])
+        assert code == 2 and msg in capsys.readouterr().err
+    assert not (tmp_path / "bad.pt").exists()
