@@ -154,7 +154,9 @@ def _cpu() -> PaDConfig:
     - options measured and left at the paper's values in the preset (data/experiments.md):
       ``idm_gap`` (g reading the plan k latents ahead; L18-L22: no gain at equal training) and
       ``first_weight`` (the first future latent weighted in the loss; used for the shipped noisy
-      file's last 4K updates through ``--first-weight 24``, E15/E20; not tried from scratch).
+      file's last 4K updates through ``--first-weight 24``, E15/E20; not tried from scratch) and
+      ``warm_start`` (candidates started from the previous plan; W1/W2: 69 -> 25 % on noisy,
+      78 -> 60 % on play, so every candidate starts from noise as in Alg. 2).
     - planning: B=64 candidates (measured: a call costs ~2 ms per candidate on one core, so the
       paper's B=768 would take ~1.5 s and B=256 ~0.5 s; README "Performance"), replan after
       every planned transition (N=1 = 4 env steps).
