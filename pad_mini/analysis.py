@@ -1432,6 +1432,13 @@ def plot_success_vs_training_time(ax=None):
     colors = {"play": "C0", "noisy": "C1"}
     for kind in KINDS:
         runs = protocol_runs(kind)
+        # warm-started candidates (`--warm-start`, measured harmful): points of their own, never on a line
+        warm = [r for r in runs if r.get("planner", {}).get("warm_start", 0)]
+        runs = [r for r in runs if r not in warm]
+        if warm:
+            ax.plot([r["train_wall_time_s"] / 60 for r in warm], [100 * r["overall_success"] for r in warm],
+                    marker="x", ls="none", c=colors[kind], ms=9, mew=2,
+                    label=f"ours, {kind}, warm starts (W={warm[0]['planner']['warm_start']})")
         # a checkpoint planned with another number of refinement steps than it was trained with (a cpu-preset
         # inference lever, `--refine-steps`): points of their own, never a vertex of a training line
         other_t = [r for r in runs if inference_refine_steps(r) != r["config"]["train"].get("refine_steps", 2)]

@@ -103,3 +103,12 @@ def test_success_against_training_time_reads_only_full_protocol_results(tmp_path
     stars = {l.get_label(): list(l.get_ydata()) for l in ax.lines if "at inference" in l.get_label()}
     assert stars == {"ours, play, T=4 at inference": [50.0]}
     assert not any(50.0 in list(l.get_ydata()) for l in ax.lines if "at inference" not in l.get_label())
+    # warm-started candidates (`--warm-start`): a marker of their own, not a T=8 point
+    result("pad_cpu_cube-single-play-warm32", 123, 0.2, idm="refined")
+    res = json.loads((tmp_path / "pad_cpu_cube-single-play-warm32.json").read_text())
+    res["planner"] = {"refine_steps": 8, "warm_start": 32}
+    (tmp_path / "pad_cpu_cube-single-play-warm32.json").write_text(json.dumps(res))
+    ax = an.plot_success_vs_training_time()
+    warm = {l.get_label(): list(l.get_ydata()) for l in ax.lines if "warm" in l.get_label()}
+    assert warm == {"ours, play, warm starts (W=32)": [20.0]}
+    assert not any(20.0 in list(l.get_ydata()) for l in ax.lines if "warm" not in l.get_label())
