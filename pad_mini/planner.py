@@ -13,6 +13,7 @@ from .config import PlanConfig
 from .model import PaD, InverseDynamics
 from .normalize import Normalizer
 from .refine import refine
+from .relabel import mix_noise
 
 
 @dataclass
@@ -101,7 +102,7 @@ class Planner:
         if W == 0 or not has.any():
             return z0
         beta = torch.rand(z0.shape[0], W, 1, 1, generator=self.gen).to(z0)                # (E, W, 1, 1)
-        z_w = beta.sqrt() * warm[:, None].nan_to_num() + (1 - beta).sqrt() * z0[:, :W]     # (E, W, H, D)
+        z_w = mix_noise(warm[:, None].nan_to_num(), beta, z0[:, :W])                      # (E, W, H, D)
         z0 = z0.clone()
         z0[has, :W] = z_w[has]
         return z0

@@ -42,6 +42,11 @@ def goal_index(lam: torch.Tensor, max_past: int, horizon: int) -> torch.Tensor:
     return torch.round(max_past + lam * (horizon - max_past)).long()
 
 
+def mix_noise(z_clean: torch.Tensor, beta: torch.Tensor, eps: torch.Tensor) -> torch.Tensor:
+    """sqrt(beta) z_clean + sqrt(1 - beta) eps (Sec. 4.3); ``beta`` broadcasts against (..., H, D)."""
+    return beta.sqrt() * z_clean + (1 - beta).sqrt() * eps
+
+
 def corrupt(z_clean: torch.Tensor, gen: torch.Generator):
     """z0 = sqrt(beta) z_clean + sqrt(1 - beta) eps, beta ~ U(0,1) per sample (Sec. 4.3).
 
@@ -50,8 +55,7 @@ def corrupt(z_clean: torch.Tensor, gen: torch.Generator):
     B = z_clean.shape[0]
     beta = torch.rand(B, generator=gen).to(z_clean)                  # (B,)
     eps = torch.randn(z_clean.shape, generator=gen).to(z_clean)      # (B, H, D)
-    b = beta[:, None, None]
-    return b.sqrt() * z_clean + (1 - b).sqrt() * eps, beta
+    return mix_noise(z_clean, beta[:, None, None], eps), beta
 
 
 @dataclass

@@ -207,19 +207,24 @@ class Trainer:
         """A finished run continued to more steps (``--resume --steps N``): a second cosine cycle from
         ``cfg.train.lr`` to ``lr_min`` over the added steps (a warm restart), then g is fine-tuned
         again on the final encoder."""
-        tc = self.cfg.train
-        for g in self.opt.param_groups:
-            g["lr"] = g["initial_lr"] = tc.lr
-        self.sched = torch.optim.lr_scheduler.CosineAnnealingLR(self.opt, T_max=tc.steps - self.step,
-                                                                eta_min=tc.lr_min)
+        cycle = self._start_cycle()
         self.restart_idm()
         if self.seed_given is not None and self.seed_given != self.seed:
             # a replicate of the cycle: same state, another draw of windows (the model's init is untouched)
             self.gen.manual_seed(self.seed_given)
             self.seed = self.seed_given
-        self._log({"phase": "extend", "step": self.step, "from_steps": old_steps, "to_steps": tc.steps,
-                   "lr": tc.lr, "lr_min": tc.lr_min, "first_weight": tc.first_weight,
-                   "refine_steps": tc.refine_steps, "seed": self.seed})
+        self._log({"phase": "extend", "step": self.step, "from_steps": old_steps, **cycle, "seed": self.seed})
+
+    def _start_cycle(self) -> dict:
+        """A cosine schedule ``cfg.train.lr -> lr_min`` from the current step to ``cfg.train.steps``;
+        returns the cycle's settings, for its log row."""
+        tc = self.cfg.train
+        for g in self.opt.param_groups:
+            g["lr"] = g["initial_lr"] = tc.lr
+        self.sched = torch.optim.lr_scheduler.CosineAnnealingLR(self.opt, T_max=tc.steps - self.step,
+                                                                eta_min=tc.lr_min)
+        return {"to_steps": tc.steps, "lr": tc.lr, "lr_min": tc.lr_min, "first_weight": tc.first_weight,
+                "refine_steps": tc.refine_steps}
 
     def init_from(self, path) -> None:
         """A new cycle from the weights of ``path`` (any finished run, or a ``checkpoint average``):
@@ -240,13 +245,8 @@ class Trainer:
         self.idm.load_state_dict(ck["idm"])
         self.norm = Normalizer.from_state_dict(ck["normalizer"])
         self.step, self.idm_step, self.wall = ck["step"], 0, ck["wall_time_s"]
-        tc = self.cfg.train
-        self.sched = torch.optim.lr_scheduler.CosineAnnealingLR(self.opt, T_max=tc.steps - self.step,
-                                                                eta_min=tc.lr_min)
         self._log({"phase": "init_from", "step": self.step, "source": str(path),
-                   "averaged_from": ck.get("averaged_from"), "to_steps": tc.steps, "lr": tc.lr,
-                   "lr_min": tc.lr_min, "first_weight": tc.first_weight,
-                   "refine_steps": tc.refine_steps, "seed": self.seed})
+                   "averaged_from": ck.get("averaged_from"), **self._start_cycle(), "seed": self.seed})
 
     def restart_idm(self) -> None:
         """Fine-tune g again at the end of ``run()``; earlier g rows stay in the log, marked as such."""
