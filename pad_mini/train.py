@@ -140,6 +140,7 @@ class Trainer:
         self.gen = torch.Generator().manual_seed(seed)
         self.seed, self.step, self.wall = seed, 0, 0.0
         self.idm_step = 0
+        self.provenance: dict = {}                 # an average's sources, kept by a g fine-tuned from it
         self.log_path = Path(log_path) if log_path else self.out.with_suffix(".log.jsonl")
 
     # -- checkpoints ---------------------------------------------------------------------
@@ -149,7 +150,7 @@ class Trainer:
                 "scheduler": self.sched.state_dict(), "idm_optimizer": self.idm_opt.state_dict(),
                 "normalizer": self.norm.state_dict(), "step": self.step, "idm_step": self.idm_step,
                 "rng": self.gen.get_state(), "seed": self.seed, "wall_time_s": self.wall,
-                "dataset": self.dataset_path, "num_parameters": self.model.num_parameters()}
+                "dataset": self.dataset_path, "num_parameters": self.model.num_parameters(), **self.provenance}
 
     def save(self) -> None:
         save_atomic(self.state(), self.out)
@@ -159,7 +160,8 @@ class Trainer:
         if "averaged_from" in ck:
             raise ValueError(f"{path} is an average of {len(ck['averaged_from'])} checkpoints' weights "
                              "(`checkpoint average`): it plans but has no optimizer state to resume; "
-                             "resume one of its sources instead")
+                             "resume one of its sources instead (or start a new run from it with "
+                             "--init-from, or fine-tune its g with --idm-from)")
         if PaDConfig.from_dict(ck["config"]).model != self.cfg.model:  # fields added since: their defaults
             raise ValueError(f"{path} was trained with preset {ck['config']['name']!r} and another model "
                              f"config; resume it with that preset, or write to a new --out")
@@ -226,6 +228,22 @@ class Trainer:
         return {"to_steps": tc.steps, "lr": tc.lr, "lr_min": tc.lr_min, "first_weight": tc.first_weight,
                 "refine_steps": tc.refine_steps}
 
+    def load_weights(self, path, ck: dict | None = None) -> dict:
+        """f, E, p, eta, g, the normalizer, the step and the training time of ``path`` (any finished run,
+        or a ``checkpoint average``); the optimizers stay as they are. Returns the raw checkpoint."""
+        ck = ck if ck is not None else load_raw(path, map_location=self.device)
+        if PaDConfig.from_dict(ck["config"]).model != self.cfg.model:
+            raise ValueError(f"{path} has another model config than preset {self.cfg.name!r}: "
+                             "start from a checkpoint of that preset")
+        if Path(str(ck.get("dataset", ""))).name != Path(self.dataset_path).name:
+            raise ValueError(f"{path} was trained on {ck.get('dataset')}, not {self.dataset_path}: "
+                             "give its dataset with --dataset")
+        self.model.load_state_dict(ck["model"])
+        self.idm.load_state_dict(ck["idm"])
+        self.norm = Normalizer.from_state_dict(ck["normalizer"])
+        self.step, self.idm_step, self.wall = ck["step"], 0, ck["wall_time_s"]
+        return ck
+
     def init_from(self, path) -> None:
         """A new cycle from the weights of ``path`` (any finished run, or a ``checkpoint average``):
         f, E, p, eta, g and the normalizer are loaded, the optimizers start afresh, and the cosine
@@ -233,18 +251,9 @@ class Trainer:
         fine-tuned again at the end, as after ``--resume --steps N``. A cpu-preset lever (the paper
         trains one run from scratch); the training time behind the source is carried on."""
         ck = load_raw(path, map_location=self.device)
-        if PaDConfig.from_dict(ck["config"]).model != self.cfg.model:
-            raise ValueError(f"{path} has another model config than preset {self.cfg.name!r}: "
-                             "start from a checkpoint of that preset")
-        if Path(str(ck.get("dataset", ""))).name != Path(self.dataset_path).name:
-            raise ValueError(f"{path} was trained on {ck.get('dataset')}, not {self.dataset_path}: "
-                             "give its dataset with --dataset")
         if self.cfg.train.steps <= ck["step"]:
             raise ValueError(f"{path} is at step {ck['step']}: --steps must be above it (the new cycle's end)")
-        self.model.load_state_dict(ck["model"])
-        self.idm.load_state_dict(ck["idm"])
-        self.norm = Normalizer.from_state_dict(ck["normalizer"])
-        self.step, self.idm_step, self.wall = ck["step"], 0, ck["wall_time_s"]
+        self.load_weights(path, ck)
         self._log({"phase": "init_from", "step": self.step, "source": str(path),
                    "averaged_from": ck.get("averaged_from"), **self._start_cycle(), "seed": self.seed})
 
@@ -378,6 +387,9 @@ def finetune_idm(src, dataset, out, latents: str = "refined", steps: int = 2000,
     ``gap`` given: g(z_t, z_{t+gap}) -> the s actions after z_t, trained afresh (new initialisation
     and optimiser), also when ``gap`` equals the source's (the control for another gap).
 
+    A ``checkpoint average`` as ``src`` gives its weights to a fresh g optimizer, and ``out`` keeps
+    its ``averaged_from``: it plans, but like the average it cannot be resumed.
+
     ``python -m pad_mini.train --dataset D --idm-from SRC.pt --idm-latents refined --out NEW.pt``
     """
     import shutil
@@ -387,7 +399,8 @@ def finetune_idm(src, dataset, out, latents: str = "refined", steps: int = 2000,
         raise FileExistsError(f"{out} exists: choose a new --out (the source {src} is never overwritten)")
     if latents not in ("encoded", "refined"):
         raise ValueError(f"idm latents must be 'encoded' or 'refined', not {latents!r}")
-    cfg = PaDConfig.from_dict(load_raw(src, map_location="cpu")["config"])
+    raw = load_raw(src, map_location="cpu")
+    cfg = PaDConfig.from_dict(raw["config"])
     idm_regression(loss)                                           # a clear error before anything is written
     new_gap = cfg.model.idm_gap if gap is None else gap
     if not 1 <= new_gap <= cfg.model.horizon:
@@ -396,7 +409,11 @@ def finetune_idm(src, dataset, out, latents: str = "refined", steps: int = 2000,
     tr = Trainer(cfg, dataset, out, seed, device)
     if src.with_suffix(".log.jsonl").exists():
         shutil.copyfile(src.with_suffix(".log.jsonl"), tr.log_path)
-    tr.load(src)
+    if "averaged_from" in raw:  # an average: its weights, a fresh g optimizer; the result stays an average
+        tr.load_weights(src)
+        tr.provenance = {k: raw[k] for k in ("averaged_from", "shared_wall_time_s") if k in raw}
+    else:
+        tr.load(src)
     if tr.step < cfg.train.steps:
         raise ValueError(f"{src} stopped at step {tr.step} of {cfg.train.steps}: finish it with --resume first")
     if gap is not None:  # a fresh g and optimiser for this gap (f, E, p untouched)

@@ -190,6 +190,31 @@ def test_idm_finetune_on_refined_latents(tiny_checkpoint, small_dataset, tmp_pat
         finetune_idm(src, small_dataset, out, steps=5, progress=False)
 
 
+def test_idm_finetune_from_an_average(small_dataset, tmp_path):
+    """g fine-tuned on a `checkpoint average`: f, E, p stay the average's, g moves, the source is kept,
+    and the result is still an average (it plans, it cannot be resumed)."""
+    from pad_mini.checkpoint import average_weights
+
+    cfg = preset("tiny")
+    cfg = replace(cfg, train=replace(cfg.train, steps=20, log_every=10, idm_final_steps=10))
+    a, b, soup = tmp_path / "a.pt", tmp_path / "b.pt", tmp_path / "soup.pt"
+    train(cfg, small_dataset, a, seed=0, progress=False)
+    train(cfg, small_dataset, b, seed=1, progress=False)
+    average_weights([a, b], soup)
+    before = soup.read_bytes()
+    out = tmp_path / "soup-idmref.pt"
+    tr = finetune_idm(soup, small_dataset, out, latents="refined", steps=5, progress=False)
+    assert soup.read_bytes() == before and tr.idm_step == 5
+    s, o = load_raw(soup), load_raw(out)
+    assert o["averaged_from"] == s["averaged_from"] and o["wall_time_s"] > s["wall_time_s"]
+    assert all(torch.equal(s["model"][k], o["model"][k]) for k in s["model"])
+    assert any(not torch.equal(s["idm"][k], o["idm"][k]) for k in s["idm"])
+    written = out.read_bytes()
+    with pytest.raises(ValueError, match="is an average of 2"):
+        train(replace(cfg, train=replace(cfg.train, steps=30)), small_dataset, out, progress=False, resume=True)
+    assert out.read_bytes() == written
+
+
 def test_l1_inverse_dynamics_fits_the_median_action():
     """idm_loss='l1' fits the median of the recorded actions, so 10 % random actions barely move it;
     'mse' fits their mean. One latent pair, many recorded actions: the clean action 0.8 with 10 %
