@@ -441,6 +441,9 @@ def main(argv=None) -> int:
                          "the paper plans with the training T (default: the preset's)")
     ap.add_argument("--goal-dims", choices=["full", "cube"], default=None)
     ap.add_argument("--no-projector", action="store_true", help="the projector ablation (Table 4)")
+    ap.add_argument("--conv-strides", type=int, nargs=2, default=None, metavar=("S1", "S2"),
+                    help="temporal strides of E's two conv layers (paper (2, 2); cpu preset (1, 1)); "
+                         "give the same on every --resume of the run")
     ap.add_argument("--out", required=True, type=Path)
     ap.add_argument("--seed", type=int, default=None,
                     help="window draws and init (default 0; on --resume the checkpoint's; a new seed "
@@ -473,6 +476,11 @@ def main(argv=None) -> int:
         m_over["goal_dims"] = args.goal_dims
     if args.no_projector:
         m_over["use_projector"] = False
+    if args.conv_strides:
+        if min(args.conv_strides) < 1:
+            print(f"error: --conv-strides {args.conv_strides} must be positive (1 keeps every latent)", file=sys.stderr)
+            return 2
+        m_over["conv_strides"] = tuple(args.conv_strides)
     cfg = replace(cfg, train=replace(cfg.train, **tr_over), model=replace(cfg.model, **m_over))
     if args.refine_steps is not None:
         if args.refine_steps < 1:

@@ -418,3 +418,19 @@ def test_a_new_run_starts_from_an_average_of_siblings(small_dataset, tmp_path, c
                      str(soup), "--out", str(tmp_path / "bad.pt"), *argv])
         assert code == 2 and msg in capsys.readouterr().err
     assert not (tmp_path / "bad.pt").exists()
+
+
+def test_conv_strides_flag_trains_and_must_match_on_resume(small_dataset, tmp_path, capsys):
+    """--conv-strides S1 S2 sets E's temporal strides; resuming without them is refused, file kept."""
+    out = tmp_path / "s21.pt"
+    base = ["--dataset", str(small_dataset), "--preset", "tiny", "--out", str(out)]
+    assert main(base + ["--steps", "10", "--conv-strides", "2", "1"]) == 0
+    assert tuple(load_raw(out)["config"]["model"]["conv_strides"]) == (2, 1)
+    written = out.read_bytes()
+    assert main(base + ["--steps", "20", "--resume"]) == 2
+    assert "another model config" in capsys.readouterr().err and out.read_bytes() == written
+    assert main(base + ["--steps", "20", "--resume", "--conv-strides", "2", "1"]) == 0
+    assert load_raw(out)["step"] == 20
+    assert main(["--dataset", str(small_dataset), "--preset", "tiny", "--out", str(tmp_path / "bad.pt"),
+                 "--conv-strides", "0", "1"]) == 2
+    assert "must be positive" in capsys.readouterr().err and not (tmp_path / "bad.pt").exists()
