@@ -120,7 +120,9 @@ def _cpu() -> PaDConfig:
     cycles with ``--resume --steps`` (``data/logs/continue_cpu.sh``: each adds 8K updates, 5e-4 -> 1e-4)
     and g fine-tuned again, the shipped play one on refined plans (``idm_latents='refined'`` via
     ``data/logs/idm_refined.sh``). Measured in data/experiments.md (E1-E12): play success 5 % (8K
-    updates) -> 27 % (16K) -> 60 % (24K, refined g) -> 73 % (32K) -> 75 % (40K, shipped); noisy
+    updates) -> 27 % (16K) -> 60 % (24K, refined g) -> 73 % (32K) -> 75 % (40K), and the shipped play
+    file is that 40K run + 4K updates at 2e-4 -> 2e-5 with ``first_weight`` 24 (below), g on refined plans:
+    85 % at T=8 (E30; 88 % on eval seed 1); noisy
     6 % (8K) -> 4 % (16K) -> 18 % (24K) -> 17 % (32K) -> 11 % (40K): with these 5e-4 restarts noisy
     stops learning to reach the cube; lower-lr cycles from 24K instead, 2e-4 -> 2e-5 then 1e-4 ->
     1e-5 (``data/logs/branch_cpu.sh``, ``--lr``/``--lr-min``), reached 26 % (32K; 20 % with
@@ -132,7 +134,7 @@ def _cpu() -> PaDConfig:
     69 % at T=8; E20 alone 63 %, E20s alone 68 %); the
     shipped files plan with T=8 refinement steps, stored in their plan config by ``python -m
     pad_mini.checkpoint set-plan`` (noisy T=2 / 4 / 8: 55 / 58 / 63 %, E20-T4, E20-T8; play
-    75 / 70 / 78 %, and 71 against 78 % at T=2 / 8 on eval seed 1; T=12 and 16 were worse on the
+    (E8r) 75 / 70 / 78 %, and 71 against 78 % at T=2 / 8 on eval seed 1; T=12 and 16 were worse on the
     lever set, L30, L31): a deviation, the paper plans with the training T. This preset itself
     keeps T=2 at inference.
 
@@ -153,8 +155,8 @@ def _cpu() -> PaDConfig:
       judged on the cube alone. The paper preset keeps the full state.
     - options measured and left at the paper's values in the preset (data/experiments.md):
       ``idm_gap`` (g reading the plan k latents ahead; L18-L22: no gain at equal training) and
-      ``first_weight`` (the first future latent weighted in the loss; used for the shipped noisy
-      file's last 4K updates through ``--first-weight 24``, E15/E20; not tried from scratch) and
+      ``first_weight`` (the first future latent weighted in the loss; used for both shipped files'
+      last 4K updates through ``--first-weight 24``, E15/E20/E30; not tried from scratch) and
       ``warm_start`` (candidates started from the previous plan; W1/W2: 69 -> 25 % on noisy,
       78 -> 60 % on play, so every candidate starts from noise as in Alg. 2).
     - planning: B=64 candidates (measured: a call costs ~2 ms per candidate on one core, so the
