@@ -190,17 +190,23 @@ def test_idm_finetune_on_refined_latents(tiny_checkpoint, small_dataset, tmp_pat
         finetune_idm(src, small_dataset, out, steps=5, progress=False)
 
 
-def test_idm_finetune_from_an_average(small_dataset, tmp_path):
-    """g fine-tuned on a `checkpoint average`: f, E, p stay the average's, g moves, the source is kept,
-    and the result is still an average (it plans, it cannot be resumed)."""
+def _two_tiny_runs_and_their_average(dataset, tmp_path):
+    """Two 20-update tiny runs (seeds 0, 1) and their `checkpoint average` -> (cfg, a, b, soup)."""
     from pad_mini.checkpoint import average_weights
 
     cfg = preset("tiny")
     cfg = replace(cfg, train=replace(cfg.train, steps=20, log_every=10, idm_final_steps=10))
     a, b, soup = tmp_path / "a.pt", tmp_path / "b.pt", tmp_path / "soup.pt"
-    train(cfg, small_dataset, a, seed=0, progress=False)
-    train(cfg, small_dataset, b, seed=1, progress=False)
+    train(cfg, dataset, a, seed=0, progress=False)
+    train(cfg, dataset, b, seed=1, progress=False)
     average_weights([a, b], soup)
+    return cfg, a, b, soup
+
+
+def test_idm_finetune_from_an_average(small_dataset, tmp_path):
+    """g fine-tuned on a `checkpoint average`: f, E, p stay the average's, g moves, the source is kept,
+    and the result is still an average (it plans, it cannot be resumed)."""
+    cfg, a, b, soup = _two_tiny_runs_and_their_average(small_dataset, tmp_path)
     before = soup.read_bytes()
     out = tmp_path / "soup-idmref.pt"
     tr = finetune_idm(soup, small_dataset, out, latents="refined", steps=5, progress=False)
@@ -387,14 +393,7 @@ def test_a_new_cycle_can_train_with_more_refinement_steps(small_dataset, tmp_pat
 
 def test_a_new_run_starts_from_an_average_of_siblings(small_dataset, tmp_path, capsys):
     """--init-from SOUP: the soup's weights, fresh optimizers, one cycle from its step; the sources untouched."""
-    from pad_mini.checkpoint import average_weights
-
-    cfg = preset("tiny")
-    cfg = replace(cfg, train=replace(cfg.train, steps=20, log_every=10, idm_final_steps=10))
-    a, b, soup = tmp_path / "a.pt", tmp_path / "b.pt", tmp_path / "soup.pt"
-    train(cfg, small_dataset, a, seed=0, progress=False)
-    train(cfg, small_dataset, b, seed=1, progress=False)
-    average_weights([a, b], soup)
+    cfg, a, b, soup = _two_tiny_runs_and_their_average(small_dataset, tmp_path)
     before = {p: p.read_bytes() for p in (a, b, soup)}
     out = tmp_path / "tuned.pt"
     cycle = replace(cfg, train=replace(cfg.train, steps=30, lr=2e-4, lr_min=2e-5))
