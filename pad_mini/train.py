@@ -410,7 +410,7 @@ def finetune_idm(src, dataset, out, latents: str = "refined", steps: int = 2000,
     if src.with_suffix(".log.jsonl").exists():
         shutil.copyfile(src.with_suffix(".log.jsonl"), tr.log_path)
     if "averaged_from" in raw:  # an average: its weights, a fresh g optimizer; the result stays an average
-        tr.load_weights(src)
+        tr.load_weights(src, raw)
         tr.provenance = {k: raw[k] for k in ("averaged_from", "shared_wall_time_s") if k in raw}
     else:
         tr.load(src)
