@@ -122,7 +122,7 @@ def _cpu() -> PaDConfig:
     ``data/logs/idm_refined.sh``). Measured in data/experiments.md (E1-E12): play success 5 % (8K
     updates) -> 27 % (16K) -> 60 % (24K, refined g) -> 73 % (32K) -> 75 % (40K), and the shipped play
     file is that 40K run + 4K updates at 2e-4 -> 2e-5 with ``first_weight`` 24 (below), g on refined plans:
-    85 % at T=8 (E30; 88 % on eval seed 1); noisy
+    89 % at T=8 (E33, the recipe's second draw of windows; its first, E30: 85 %); noisy
     6 % (8K) -> 4 % (16K) -> 18 % (24K) -> 17 % (32K) -> 11 % (40K): with these 5e-4 restarts noisy
     stops learning to reach the cube; lower-lr cycles from 24K instead, 2e-4 -> 2e-5 then 1e-4 ->
     1e-5 (``data/logs/branch_cpu.sh``, ``--lr``/``--lr-min``), reached 26 % (32K; 20 % with

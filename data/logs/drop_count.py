@@ -3,7 +3,11 @@
 In a dataset (its validation split): how often per 1,000 rows the cube is dropped, against how often it is
 lifted. In closed loop (with CHECKPOINT): the first N protocol episodes of each task, replayed with the
 protocol's seeds and planner draws (as ``pad_mini.evaluate`` runs them, so outcomes match its results),
-counting drops per episode, split by success.
+counting drops per episode, split by success. At each drop it also says what the plan in force meant:
+a linear probe (ridge on the checkpoint's validation latents) reads the gripper contact (obs 18) from the
+planned next latent z_1 and from the current one, beside the gripper action g decoded for the step that let
+go. A drop the plan asked for (z_1 reads no contact) is the energy's; one decoded from a plan that still
+holds (z_1 reads contact) is g's.
 Usage: python data/logs/drop_count.py [--checkpoint CKPT] [--episodes N (<= 10)] [--tasks 1 2 ...]
 """
 import argparse, sys
@@ -16,12 +20,16 @@ Z, CONTACT = OBS_LAYOUT['cube_xyz'].start + 2, OBS_LAYOUT['gripper_contact'].sta
 TABLE_Z, UP, FALL, AFTER = None, 0.3, 0.2, 8   # obs units (x10 of metres): 3 cm up, 2 cm fall, within 8 steps
 
 
-def drops(o: np.ndarray, table_z: float) -> int:
-    """Rows (T, S) of one episode -> mid-air drops: contact 1 -> 0 while the cube is > 3 cm up,
-    and the cube falls > 2 cm in the next 8 steps."""
+def drop_steps(o: np.ndarray, table_z: float) -> np.ndarray:
+    """Rows (T, S) of one episode -> the rows t of mid-air drops: contact 1 -> 0 while the cube is
+    > 3 cm up, and the cube falls > 2 cm in the next 8 steps."""
     z, c = o[:, Z], o[:, CONTACT] > 0.5
     t = np.arange(1, len(o) - AFTER)
-    return int((c[t - 1] & ~c[t] & (z[t] - table_z > UP) & (z[t + AFTER] < z[t] - FALL)).sum())
+    return t[c[t - 1] & ~c[t] & (z[t] - table_z > UP) & (z[t + AFTER] < z[t] - FALL)]
+
+
+def drops(o: np.ndarray, table_z: float) -> int:
+    return len(drop_steps(o, table_z))
 
 
 ap = argparse.ArgumentParser()
@@ -46,7 +54,16 @@ torch.set_num_threads(1)
 env_name = 'cube-single-noisy-v0' if 'noisy' in str(load_raw(args.checkpoint).get('dataset', '')) else 'cube-single-play-v0'
 agent = load_batch_agent(args.checkpoint, None, 0)
 print(args.checkpoint, env_name, 'T =', agent.planner.cfg.refine_steps)
-out = []
+from pad_mini.analysis import encode
+with np.load(f'data/datasets/{env_name}-val.npz') as f:
+    vo = f['observations'][:50_000]
+X = np.c_[encode(agent.planner, vo), np.ones(len(vo))]                       # (N, D + 1)
+fit = len(X) * 3 // 4
+W = np.linalg.solve(X[:fit].T @ X[:fit] + 1e-2 * fit * np.eye(X.shape[1]), X[:fit].T @ (vo[:fit, CONTACT] > 0.5))
+held_out = ((X[fit:] @ W > 0.5) == (vo[fit:, CONTACT] > 0.5)).mean()
+print(f"contact probe: held-out accuracy {held_out:.3f} (threshold 0.5)")
+read = lambda z: np.c_[z, np.ones(len(z))] @ W
+out, plans = [], []
 for task in args.tasks:
     agent.planner.gen.manual_seed(episode_seed(0, task, 10**9))
     seeds = [episode_seed(0, task, e) for e in range(args.episodes)]
@@ -54,19 +71,34 @@ for task in args.tasks:
     first = [env.reset(seed=s, options=dict(task_id=task)) for env, s in zip(envs, seeds)]
     obs = np.array([ob for ob, _ in first]); agent.reset(np.array([info['goal'] for _, info in first]))
     table_z = float(obs[:, Z].min())
-    rows = [[ob] for ob in obs]; active = np.ones(len(envs), bool); success = np.zeros(len(envs), bool)
+    rows = [[ob] for ob in obs]; why = [[] for _ in obs]; cur = [None] * len(obs); active = np.ones(len(envs), bool); success = np.zeros(len(envs), bool)
     while active.any():
+        need = [i for i in np.flatnonzero(active) if not agent.queue[i]]
         actions = agent.act(obs, active)
+        if need:
+            p = agent.last_plan
+            for j, i in enumerate(need):                                          # contact read off z_1, z_t
+                cur[i] = (float(read(p.z_plan[j:j + 1, 0].numpy())[0]), float(read(p.z_past[j:j + 1, -1].numpy())[0]))
         for i in np.flatnonzero(active):
+            why[i].append((*cur[i], float(actions[i][4])))                         # in force for this step
             ob, _, term_, trunc, info = envs[i].step(actions[i]); obs[i] = ob; rows[i].append(ob)
             if term_ or trunc:
                 active[i] = False; success[i] = bool(info['success'])
     for i, r in enumerate(rows):
-        out.append((task, success[i], drops(np.array(r), table_z)))
-        print(f"task {task} ep {i} {'OK  ' if success[i] else 'FAIL'} drops {out[-1][2]}", flush=True)
+        ts = drop_steps(np.array(r), table_z)
+        out.append((task, success[i], len(ts)))
+        # row t is the state after action t-1: the plan in force for that action
+        at = '; '.join(f"step {t}: z_1 reads contact {why[i][t - 1][0]:.2f}, z_t {why[i][t - 1][1]:.2f}, "
+                       f"gripper action {why[i][t - 1][2]:+.2f}" for t in ts)
+        print(f"task {task} ep {i} {'OK  ' if success[i] else 'FAIL'} drops {len(ts)}" + (f" ({at})" if at else ""), flush=True)
+        plans.extend(why[i][t - 1] for t in ts)
     for env in envs:
         env.close()
 a = np.array(out)
 for name, m in (('successes', a[:, 1] == 1), ('failures', a[:, 1] == 0)):
     if m.any():
         print(f"{name} (n={m.sum()}): {a[m, 2].sum()} drops, episodes with a drop {(a[m, 2] > 0).sum()}")
+if plans:
+    q = np.array(plans)
+    print(f"at the {len(q)} drops, the plan's z_1 read contact > 0.5 in {(q[:, 0] > 0.5).sum()} (g let go of a "
+          f"planned hold), <= 0.5 in {(q[:, 0] <= 0.5).sum()} (the plan let go); gripper action median {np.median(q[:, 2]):+.2f}")
