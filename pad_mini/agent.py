@@ -40,6 +40,8 @@ class BatchAgent:
         self.hist = [deque(maxlen=self.history_len) for _ in range(E)]
         self.queue = [deque() for _ in range(E)]
         self.prev = [None] * E  # each env's last plan (H, D), for ``warm_start``; none at an episode start
+        self.in_force: list[Plan | None] = [None] * E  # env i's plan whose actions it executes now
+        self.replanned: list[int] = []                 # the envs the last ``act`` planned for
 
     def _past(self, i: int) -> torch.Tensor:
         """The strided past window of env i: states t-(P-1)s ... t, the current one last."""
@@ -80,6 +82,8 @@ class BatchAgent:
             for j, i in enumerate(need):
                 self.queue[i].extend(plan.actions[j, :n_act].numpy())
                 self.prev[i] = plan.z_plan[j]
+                self.in_force[i] = plan.for_env(j)
+        self.replanned = [int(i) for i in need]
         out = np.zeros((E, self.planner.model.cfg.action_dim), dtype=np.float32)
         for i in np.flatnonzero(active):
             out[i] = self.queue[i].popleft()
@@ -119,7 +123,8 @@ class Agent:
 
 
 def load_batch_agent(path, device=None, seed: int = 0, **planner_overrides) -> BatchAgent:
-    """A BatchAgent from a checkpoint; overrides: num_candidates, top_k, refine_steps, replan_every, act_steps, warm_start."""
+    """A BatchAgent from a checkpoint; overrides: num_candidates, top_k, refine_steps, replan_every, act_steps, warm_start,
+    lambda_scale."""
     cfg, model, idm, norm, _ = load_models(path, device)
     known = set(cfg.plan.__dataclass_fields__)
     bad = set(planner_overrides) - known

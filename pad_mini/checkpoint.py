@@ -77,6 +77,8 @@ def set_plan_settings(src, dst, **settings) -> dict:
     if bad:
         raise ValueError(f"unknown plan settings {sorted(bad)}; choose from {sorted(known)}")
     for k, v in settings.items():
+        if k == "lambda_scale":
+            continue  # a float, checked by PlanConfig
         if not isinstance(v, int) or isinstance(v, bool) or v < (0 if k in ("act_steps", "warm_start") else 1):
             raise ValueError(f"plan setting {k} must be a positive integer (act_steps, warm_start may be 0), got {v!r}")
     plan = replace(cfg.plan, **settings)
@@ -158,6 +160,7 @@ def main(argv=None) -> int:
     sp.add_argument("--out", required=True, type=Path, help="may equal SRC (replaced atomically)")
     for flag in ("num-candidates", "top-k", "refine-steps", "replan-every", "act-steps", "warm-start"):
         sp.add_argument(f"--{flag}", type=int, default=None)
+    sp.add_argument("--lambda-scale", type=float, default=None, help="selection logits = -scale * lambda (paper: 1)")
     args = ap.parse_args(argv)
     if args.cmd == "average":
         try:

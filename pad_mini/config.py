@@ -7,6 +7,7 @@ two latents; 1 in the paper).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, field, fields, replace
 
 
@@ -80,6 +81,13 @@ class PlanConfig:
     warm_start: int = 0               # candidates (of B) started from the previous plan, shifted by the
                                       # N executed transitions and corrupted as in training (Sec. 4.3);
                                       # the others from noise (Alg. 2, line 2). Paper: 0 (all from noise)
+    lambda_scale: float = 1.0         # selection logits = -lambda_scale * lambda over the top K (Alg. 2,
+                                      # line 11). Paper: 1 ("logits proportional to -lambda", a mild bias
+                                      # toward sooner plans); larger: sharper (1e6: the lowest lambda)
+
+    def __post_init__(self):
+        if not (math.isfinite(self.lambda_scale) and self.lambda_scale >= 0):
+            raise ValueError(f"lambda_scale must be a finite number >= 0 (paper: 1), got {self.lambda_scale!r}")
 
 
 @dataclass

@@ -264,19 +264,30 @@ def main(argv=None) -> int:
     g.add_argument("--workers", type=int, default=1)
     g.add_argument("--rows", type=int, default=EPISODE_ROWS, help="rows per episode (OGBench: 1001)")
     g.add_argument("--force", action="store_true", help="overwrite existing files")
+    g.add_argument("--val-only", action="store_true",
+                   help="write only the validation split (what the probes and diagnostics read), the same "
+                        "file the full command writes, in a tenth of its time")
     args = ap.parse_args(argv)
 
     out, val = args.out, val_path(args.out)
-    for p in (out, val):
+    for p in ((val,) if args.val_only else (out, val)):
         if p.exists() and not args.force:
             print(f"error: {p} exists; pass --force to overwrite it", file=sys.stderr)
             return 2
     kind = KINDS[args.dataset]
     t0 = time.time()
     n_val = args.episodes // 10
-    train, st = generate(kind, args.episodes, args.seed, 0, args.workers, args.rows)
+    if args.val_only and not n_val:
+        print(f"error: --val-only needs --episodes >= 10 (validation: episodes // 10), got {args.episodes}",
+              file=sys.stderr)
+        return 2
     valid, st_val = (generate(kind, n_val, args.seed, args.episodes, args.workers, args.rows)
                      if n_val else (None, None))
+    if args.val_only:
+        save_atomic(val, valid, args.force)
+        print(f"wrote {val}: {len(valid['observations'])} rows, {n_val} episodes; {time.time() - t0:.0f} s")
+        return 0
+    train, st = generate(kind, args.episodes, args.seed, 0, args.workers, args.rows)
     save_atomic(out, train, args.force)
     if valid is not None:
         save_atomic(val, valid, args.force)

@@ -15,11 +15,14 @@ import json
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
 from .agent import BatchAgent, load_batch_agent
+from .planner import Plan
 from .layout import CUBE_DIMS, DATASETS, OBS_LAYOUT, TASK_IDS, TASK_NAMES
 
 CUBE_XYZ = slice(CUBE_DIMS.start, CUBE_DIMS.start + 3)
@@ -40,10 +43,38 @@ def git_commit() -> str:
         return "unknown"
 
 
+PROTOCOL_BATCH = 10  # episodes of a task run side by side (``--envs``): they share the planner's draws
+
+
+def start_task(agent: BatchAgent, seed: int, task: int, episodes: int) -> list[int]:
+    """Reseed the planner for one task (so a task's outcome is its own) -> its episodes' env seeds."""
+    agent.planner.gen.manual_seed(episode_seed(seed, task, 10**9))
+    return [episode_seed(seed, task, e) for e in range(episodes)]
+
+
+@dataclass
+class Step:
+    """One env step of ``run_episodes``, handed to its ``on_step`` hook (diagnostics read plans here)."""
+
+    env: int                 # the env's index in the batch (its episode seed is ``seeds[env]``)
+    t: int                   # the step's index in the episode (0: the first action)
+    obs: np.ndarray          # (S,) the state the action was chosen in
+    action: np.ndarray       # (A,) the action executed
+    next_obs: np.ndarray     # (S,) the state after it
+    goal: np.ndarray         # (S,) the episode's goal
+    plan: Plan               # (E=1) the plan whose decoded actions this step executes
+    replanned: bool          # whether that plan was made at this step
+    done: bool               # terminated or truncated: the episode's last step
+    success: bool            # info['success'] after this step
+
+
 def run_episodes(agent: BatchAgent, env_name: str, task: int, seeds: list[int], video: bool = False,
-                 max_steps: int | None = None, progress_bar=None) -> tuple[list[dict], list]:
+                 max_steps: int | None = None, progress_bar=None,
+                 on_step: Callable[[Step], None] | None = None) -> tuple[list[dict], list]:
     """Roll out ``len(seeds)`` episodes of one task side by side; env 0 is filmed if ``video``.
 
+    ``on_step(step)`` is called after every env step (a ``Step``): what a diagnostic needs to
+    follow the plans in force without a copy of this loop. It changes nothing that is counted.
     Returns per-episode records and the video frames (empty when not filmed).
     """
     from .envs import make_eval_env
@@ -74,9 +105,13 @@ def run_episodes(agent: BatchAgent, env_name: str, task: int, seeds: list[int], 
     while active.any() and (max_steps is None or t < max_steps):
         actions = agent.act(obs, active)
         for i in np.flatnonzero(active):
+            before = obs[i].copy()
             ob, _, terminated, truncated, info = envs[i].step(actions[i])
             obs[i] = ob
             steps[i] += 1
+            if on_step is not None:
+                on_step(Step(int(i), int(steps[i]) - 1, before, actions[i], ob, goals[i], agent.in_force[i],
+                             int(i) in agent.replanned, bool(terminated or truncated), bool(info["success"])))
             max_lift[i] = max(max_lift[i], ob[CUBE_XYZ][2] - starts[i][2])
             min_dist[i] = min(min_dist[i], np.linalg.norm(ob[CUBE_XYZ] - goals[i][CUBE_XYZ]))
             min_reach[i] = min(min_reach[i], np.linalg.norm(ob[EFFECTOR_XYZ] - ob[CUBE_XYZ]))
@@ -111,8 +146,19 @@ def run_episodes(agent: BatchAgent, env_name: str, task: int, seeds: list[int], 
     return recs, frames
 
 
+def protocol_episodes(agent: BatchAgent, env_name: str, task: int, episodes: int = PROTOCOL_BATCH,
+                      seed: int = 0, on_step: Callable[[Step], None] | None = None) -> list[dict]:
+    """The first protocol batch of a task as ``evaluate`` runs it (same env seeds, same planner
+    draws), so with ``episodes=10`` the outcomes are the protocol's; fewer run a smaller batch, whose
+    draws differ. For diagnostics that pass ``on_step``."""
+    if not 1 <= episodes <= PROTOCOL_BATCH:
+        raise ValueError(f"episodes must be 1..{PROTOCOL_BATCH} (one protocol batch; more would change "
+                         f"the planner draws), got {episodes}")
+    return run_episodes(agent, env_name, task, start_task(agent, seed, task, episodes), on_step=on_step)[0]
+
+
 def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, video_dir=None,
-             env_name: str | None = None, n_envs: int = 10, progress: bool = True, device=None,
+             env_name: str | None = None, n_envs: int = PROTOCOL_BATCH, progress: bool = True, device=None,
              **planner_overrides) -> dict:
     """Evaluate a checkpoint on cube-single tasks; return the result dict (also what the CLI writes)."""
     import torch
@@ -134,8 +180,7 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
     per_task, videos = {}, {}
     env_steps = 0
     for task in tasks:
-        agent.planner.gen.manual_seed(episode_seed(seed, task, 10**9))  # a task's outcome is its own
-        seeds = [episode_seed(seed, task, e) for e in range(episodes)]
+        seeds = start_task(agent, seed, task, episodes)
         recs, bar = [], tqdm(total=episodes, desc=f"task {task} {TASK_NAMES[task]}", disable=not progress)
         for start in range(0, episodes, n_envs):
             film = video_dir is not None and start == 0
@@ -173,7 +218,7 @@ def main(argv=None) -> int:
     ap.add_argument("--tasks", type=int, nargs="+", default=list(TASK_IDS))
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--env", default=None, help="default: the checkpoint's dataset")
-    ap.add_argument("--envs", type=int, default=10, help="environments run side by side")
+    ap.add_argument("--envs", type=int, default=PROTOCOL_BATCH, help="environments run side by side")
     ap.add_argument("--video-dir", type=Path, default=None)
     ap.add_argument("--num-candidates", type=int, default=None)
     ap.add_argument("--top-k", type=int, default=None)
@@ -183,6 +228,8 @@ def main(argv=None) -> int:
                     help="env actions executed per plan (default: all N*s decoded; 1: replan every env step)")
     ap.add_argument("--warm-start", type=int, default=None,
                     help="candidates started from the previous plan (default: the checkpoint's; paper: 0)")
+    ap.add_argument("--lambda-scale", type=float, default=None,
+                    help="selection logits = -scale * lambda over the top K (default: the checkpoint's; paper: 1)")
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--out", required=True, type=Path)
     args = ap.parse_args(argv)
@@ -194,7 +241,7 @@ def main(argv=None) -> int:
         res = evaluate(args.checkpoint, args.episodes, args.tasks, args.seed, args.video_dir, args.env,
                        args.envs, num_candidates=args.num_candidates, top_k=args.top_k,
                        refine_steps=args.refine_steps, replan_every=args.replan_every,
-                       act_steps=args.act_steps, warm_start=args.warm_start)
+                       act_steps=args.act_steps, warm_start=args.warm_start, lambda_scale=args.lambda_scale)
     except (FileNotFoundError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

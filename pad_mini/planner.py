@@ -79,7 +79,7 @@ class Planner:
             energy = self.model.energy(zT, z_past_b, goal_b, lam).view(E, B)               # Alg. 2, line 9
             lam_eb = lam.view(E, B)
             top = torch.topk(-energy, K, dim=1).indices                                    # (E, K) line 10
-            logits = -lam_eb.gather(1, top)                                                # (E, K) line 11
+            logits = -pc.lambda_scale * lam_eb.gather(1, top)                              # (E, K) line 11
             pick = torch.multinomial(torch.softmax(logits, dim=1).cpu(), 1, generator=self.gen).squeeze(1)
             chosen = top.gather(1, pick.to(dev)[:, None]).squeeze(1)                       # (E,)
             z_all = zT.view(E, B, H, D)

@@ -34,6 +34,44 @@ def test_planner_returns_alg2_outputs(tiny_checkpoint):
     assert plan.actions.abs().max() <= 1
 
 
+def test_lambda_scale_sharpens_the_selection(tiny_checkpoint):
+    """Alg. 2, line 11 with logits -scale * lambda: a huge scale always takes the top K's lowest lambda."""
+    picks_lowest = []
+    for scale in (1.0, 1e6):
+        agent = load_batch_agent(tiny_checkpoint[0], seed=3, num_candidates=24, top_k=5, lambda_scale=scale)
+        lowest = []
+        for _ in range(4):
+            plan = agent.planner.plan(torch.randn(6, 1, 28), torch.randn(6, 28), record=False)
+            lam_top = plan.lam.gather(1, plan.top_k)                               # (E, K)
+            assert all(c in t for c, t in zip(plan.chosen.tolist(), plan.top_k.tolist()))
+            lowest += (plan.chosen == plan.top_k.gather(1, lam_top.argmin(1, keepdim=True)).squeeze(1)).tolist()
+        picks_lowest.append(np.mean(lowest))
+    assert picks_lowest[1] == 1.0 and picks_lowest[0] < 1.0   # the paper's scale 1 is a mild preference
+    for bad in (-1.0, float("inf"), float("nan")):
+        with pytest.raises(ValueError, match="lambda_scale"):
+            load_batch_agent(tiny_checkpoint[0], lambda_scale=bad)
+
+
+def test_on_step_sees_every_step_and_the_plan_in_force(tiny_checkpoint):
+    """run_episodes' hook: one Step per env step, with the plan whose decoded actions it executes."""
+    steps = []
+    kw = dict(seed=5, num_candidates=8, replan_every=1)
+    recs, _ = run_episodes(load_batch_agent(tiny_checkpoint[0], **kw), "cube-single-play-v0", 1, [3, 4],
+                           max_steps=10, on_step=steps.append)
+    plain, _ = run_episodes(load_batch_agent(tiny_checkpoint[0], **kw), "cube-single-play-v0", 1, [3, 4],
+                            max_steps=10)
+    assert recs == plain                                        # the hook changes nothing that is counted
+    n = load_batch_agent(tiny_checkpoint[0], **kw).planner.model.cfg.stride  # actions per plan (N=1)
+    for env in (0, 1):
+        mine = [s for s in steps if s.env == env]
+        assert [s.t for s in mine] == list(range(recs[env]["length"]))
+        assert [s.replanned for s in mine] == [s.t % n == 0 for s in mine]
+        for s, nxt in zip(mine, mine[1:]):
+            assert np.array_equal(s.next_obs, nxt.obs)          # consecutive states of one episode
+        for s in mine:
+            assert np.allclose(s.action, s.plan.actions[0, s.t % n].numpy())
+
+
 def test_past_padding_repeats_the_earliest_state():
     past = torch.arange(2.0)[None, :, None]  # (1, 2, 1)
     assert pad_past(past, 4).flatten().tolist() == [0.0, 0.0, 0.0, 1.0]
@@ -166,6 +204,10 @@ def test_set_plan_settings_changes_only_the_plan(tiny_checkpoint, tmp_path):
     with pytest.raises(ValueError, match="positive integer"):
         set_plan_settings(src, dst, refine_steps=0)
     assert load_raw(dst)["config"]["plan"]["refine_steps"] == 4  # a refused change keeps the file
+    assert checkpoint_main(["set-plan", str(dst), "--out", str(dst), "--lambda-scale", "10"]) == 0
+    assert load_batch_agent(dst).planner.cfg.lambda_scale == 10.0
+    assert checkpoint_main(["set-plan", str(dst), "--out", str(dst), "--lambda-scale", "-1"]) == 2
+    assert load_raw(dst)["config"]["plan"]["lambda_scale"] == 10.0
     assert checkpoint_main(["set-plan", str(tmp_path / "none.pt"), "--out", str(dst), "--top-k", "1"]) == 2
 
 

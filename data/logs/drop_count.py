@@ -7,14 +7,16 @@ counting drops per episode, split by success. At each drop it also says what the
 a linear probe (ridge on the checkpoint's validation latents) reads the gripper contact (obs 18) from the
 planned next latent z_1 and from the current one, beside the gripper action g decoded for the step that let
 go. A drop the plan asked for (z_1 reads no contact) is the energy's; one decoded from a plan that still
-holds (z_1 reads contact) is g's.
+holds (z_1 reads contact) is g's. Fourteenth session: at every plan made while the cube is held in mid-air,
+which of the B candidates let go (their z_1 reads no contact), among all B and among the K lowest energies
+that Alg. 2 selects from, split by whether the plan led to a drop: does the energy prefer letting go?
 Usage: python data/logs/drop_count.py [--checkpoint CKPT] [--episodes N (<= 10)] [--tasks 1 2 ...]
 """
 import argparse, sys
 import numpy as np, torch
 sys.path.insert(0, '.')
-from pad_mini.envs import make_eval_env, TASK_IDS, OBS_LAYOUT
-from pad_mini.evaluate import episode_seed
+from pad_mini.envs import TASK_IDS, OBS_LAYOUT
+from pad_mini.evaluate import protocol_episodes
 
 Z, CONTACT = OBS_LAYOUT['cube_xyz'].start + 2, OBS_LAYOUT['gripper_contact'].start
 TABLE_Z, UP, FALL, AFTER = None, 0.3, 0.2, 8   # obs units (x10 of metres): 3 cm up, 2 cm fall, within 8 steps
@@ -47,7 +49,6 @@ for kind in ('play', 'noisy'):
           f"({1000 * n / len(o):.1f} drops per 1,000 rows)")
 if not args.checkpoint:
     sys.exit(0)
-assert args.episodes <= 10, 'the protocol batches 10 episodes: more would change the planner draws'
 from pad_mini.agent import load_batch_agent
 from pad_mini.checkpoint import load_raw
 torch.set_num_threads(1)
@@ -63,27 +64,25 @@ W = np.linalg.solve(X[:fit].T @ X[:fit] + 1e-2 * fit * np.eye(X.shape[1]), X[:fi
 held_out = ((X[fit:] @ W > 0.5) == (vo[fit:, CONTACT] > 0.5)).mean()
 print(f"contact probe: held-out accuracy {held_out:.3f} (threshold 0.5)")
 read = lambda z: np.c_[z, np.ones(len(z))] @ W
-out, plans = [], []
+out, plans, mid_air = [], [], []
+span = agent.planner.cfg.act_steps or agent.planner.cfg.replan_every * agent.stride  # env steps one plan serves
 for task in args.tasks:
-    agent.planner.gen.manual_seed(episode_seed(0, task, 10**9))
-    seeds = [episode_seed(0, task, e) for e in range(args.episodes)]
-    envs = [make_eval_env(env_name) for _ in seeds]
-    first = [env.reset(seed=s, options=dict(task_id=task)) for env, s in zip(envs, seeds)]
-    obs = np.array([ob for ob, _ in first]); agent.reset(np.array([info['goal'] for _, info in first]))
-    table_z = float(obs[:, Z].min())
-    rows = [[ob] for ob in obs]; why = [[] for _ in obs]; cur = [None] * len(obs); active = np.ones(len(envs), bool); success = np.zeros(len(envs), bool)
-    while active.any():
-        need = [i for i in np.flatnonzero(active) if not agent.queue[i]]
-        actions = agent.act(obs, active)
-        if need:
-            p = agent.last_plan
-            for j, i in enumerate(need):                                          # contact read off z_1, z_t
-                cur[i] = (float(read(p.z_plan[j:j + 1, 0].numpy())[0]), float(read(p.z_past[j:j + 1, -1].numpy())[0]))
-        for i in np.flatnonzero(active):
-            why[i].append((*cur[i], float(actions[i][4])))                         # in force for this step
-            ob, _, term_, trunc, info = envs[i].step(actions[i]); obs[i] = ob; rows[i].append(ob)
-            if term_ or trunc:
-                active[i] = False; success[i] = bool(info['success'])
+    E = args.episodes
+    rows = [[] for _ in range(E)]; why = [[] for _ in range(E)]; success = np.zeros(E, bool)
+    holds = [[] for _ in range(E)]                                                 # (t, B frac, top-K frac, chosen)
+
+    def follow(s):
+        if s.t == 0:
+            rows[s.env].append(s.obs)                                              # the reset state
+        z1, zt = s.plan.z_plan[:, 0].numpy(), s.plan.z_past[:, -1].numpy()        # (1, D) each
+        why[s.env].append((float(read(z1)[0]), float(read(zt)[0]), float(s.action[4])))  # in force for this step
+        if s.replanned and s.obs[CONTACT] > 0.5 and s.obs[Z] - rows[s.env][0][Z] > UP:   # a plan made mid-air
+            c = read(s.plan.latents[-1][0, :, 0].numpy()) <= 0.5                            # (B,) candidate lets go
+            holds[s.env].append((s.t, c.mean(), c[s.plan.top_k[0].numpy()].mean(), bool(c[int(s.plan.chosen[0])])))
+        rows[s.env].append(s.next_obs); success[s.env] = s.success
+
+    protocol_episodes(agent, env_name, task, E, on_step=follow)
+    table_z = float(min(r[0][Z] for r in rows))
     for i, r in enumerate(rows):
         ts = drop_steps(np.array(r), table_z)
         out.append((task, success[i], len(ts)))
@@ -92,8 +91,9 @@ for task in args.tasks:
                        f"gripper action {why[i][t - 1][2]:+.2f}" for t in ts)
         print(f"task {task} ep {i} {'OK  ' if success[i] else 'FAIL'} drops {len(ts)}" + (f" ({at})" if at else ""), flush=True)
         plans.extend(why[i][t - 1] for t in ts)
-    for env in envs:
-        env.close()
+        # the plan in force at drop row t was made at the latest planning step <= t - 1
+        for (t0, b, k, ch), nxt in zip(holds[i], [h[0] for h in holds[i][1:]] + [10**9]):
+            mid_air.append((b, k, ch, any(t0 <= t - 1 < min(nxt, t0 + span) for t in ts)))
 a = np.array(out)
 for name, m in (('successes', a[:, 1] == 1), ('failures', a[:, 1] == 0)):
     if m.any():
@@ -102,3 +102,9 @@ if plans:
     q = np.array(plans)
     print(f"at the {len(q)} drops, the plan's z_1 read contact > 0.5 in {(q[:, 0] > 0.5).sum()} (g let go of a "
           f"planned hold), <= 0.5 in {(q[:, 0] <= 0.5).sum()} (the plan let go); gripper action median {np.median(q[:, 2]):+.2f}")
+if mid_air:
+    h = np.array(mid_air, dtype=float)                                               # (plans, 4)
+    for name, m in (('plans made mid-air that led to a drop', h[:, 3] == 1), ('the other plans made mid-air', h[:, 3] == 0)):
+        if m.any():
+            print(f"{name} (n={int(m.sum())}): candidates letting go {h[m, 0].mean():.2f} of B, {h[m, 1].mean():.2f} of "
+                  f"the top K; chosen plan lets go in {int(h[m, 2].sum())}")

@@ -17,14 +17,13 @@ sys.path.insert(0, '.')
 from pad_mini import analysis
 from pad_mini.agent import load_batch_agent
 from pad_mini.checkpoint import load_raw
-from pad_mini.envs import make_eval_env, TASK_IDS
-from pad_mini.evaluate import episode_seed
+from pad_mini.envs import TASK_IDS
+from pad_mini.evaluate import protocol_episodes
 
 ap = argparse.ArgumentParser()
 ap.add_argument('checkpoint'); ap.add_argument('episodes', type=int, nargs='?', default=10)
 ap.add_argument('--refine-steps', type=int, default=None)
 args = ap.parse_args()
-assert args.episodes <= 10, 'the protocol batches 10 episodes: more would change the planner draws'
 torch.set_num_threads(1)
 ckpt = load_raw(args.checkpoint)
 env_name = 'cube-single-noisy-v0' if 'noisy' in str(ckpt.get('dataset', '')) else 'cube-single-play-v0'
@@ -36,29 +35,18 @@ print('probe held-out RMSE (cm): ' + ', '.join(f"{k} {100 * v:.1f}" for k, v in 
 C = analysis.CUBE
 rows = []
 for task in TASK_IDS:
-    agent.planner.gen.manual_seed(episode_seed(0, task, 10**9))
-    seeds = [episode_seed(0, task, e) for e in range(args.episodes)]
-    envs = [make_eval_env(env_name) for _ in seeds]
-    obs, goals = [], []
-    for env, s in zip(envs, seeds):
-        ob, info = env.reset(seed=s, options=dict(task_id=task))
-        obs.append(ob); goals.append(info['goal'])
-    obs, goals = np.array(obs), np.array(goals)
-    goal_m = analysis.to_metres(goals[:, C])                                   # (E, 3)
-    agent.reset(goals)
-    E = len(envs); active = np.ones(E, bool); success = np.zeros(E, bool)
+    E = args.episodes
     plan_end = np.full((E, 3), np.nan); now_read = np.full((E, 3), np.nan)
-    while active.any():
-        need = [i for i in np.flatnonzero(active) if not agent.queue[i]]
-        actions = agent.act(obs, active)
-        if need:
-            p = agent.last_plan
-            plan_end[need] = probe(p.z_plan[:, -1].numpy())[:, :3]            # (E', 3) plan's horizon end
-            now_read[need] = probe(p.z_past[:, -1].numpy())[:, :3]            # (E', 3) f(s_t) read
-        for i in np.flatnonzero(active):
-            ob, _, term, trunc, info = envs[i].step(actions[i]); obs[i] = ob
-            if term or trunc:
-                active[i] = False; success[i] = bool(info['success'])
+    obs, goals, success = np.zeros((E, 28)), np.zeros((E, 28)), np.zeros(E, bool)
+
+    def follow(s):
+        if s.replanned:                                                        # this step's plan is new
+            plan_end[s.env] = probe(s.plan.z_plan[:, -1].numpy())[0, :3]      # (3,) the plan's horizon end
+            now_read[s.env] = probe(s.plan.z_past[:, -1].numpy())[0, :3]      # (3,) f(s_t) read
+        obs[s.env], goals[s.env], success[s.env] = s.next_obs, s.goal, s.success
+
+    protocol_episodes(agent, env_name, task, E, on_step=follow)
+    goal_m = analysis.to_metres(goals[:, C])                                   # (E, 3)
     z_end = analysis.encode(agent.planner, obs)                               # (E, D) f(s_T)
     end_read = probe(z_end)[:, :3]
     real = analysis.to_metres(obs[:, C])
@@ -69,8 +57,6 @@ for task in TASK_IDS:
         print(f"task {task} ep {i} {'OK  ' if success[i] else 'FAIL'} cube-goal xy {rows[-1][2]:5.1f} cm | "
               f"read from f(s_T) {rows[-1][3]:5.1f} | last plan's end {rows[-1][4]:5.1f} | "
               f"f(s) at that call {rows[-1][5]:5.1f} | height {rows[-1][6]:5.1f} cm", flush=True)
-    for env in envs:
-        env.close()
 a = np.array(rows, dtype=float)
 ok, far = a[:, 1] == 1, (a[:, 1] == 0) & (a[:, 2] > 4)
 print(f"success {ok.mean():.2f} over {len(a)} episodes")
