@@ -10,7 +10,7 @@ go. A drop the plan asked for (z_1 reads no contact) is the energy's; one decode
 holds (z_1 reads contact) is g's. Fourteenth session: at every plan made while the cube is held in mid-air,
 which of the B candidates let go (their z_1 reads no contact), among all B and among the K lowest energies
 that Alg. 2 selects from, split by whether the plan led to a drop: does the energy prefer letting go?
-Usage: python data/logs/drop_count.py [--checkpoint CKPT] [--episodes N (<= 10)] [--tasks 1 2 ...]
+Usage: python data/logs/drop_count.py [--checkpoint CKPT] [--episodes N (<= 10)] [--tasks 1 2 ...] [--refine-steps T]
 """
 import argparse, sys
 import numpy as np, torch
@@ -37,6 +37,7 @@ def drops(o: np.ndarray, table_z: float) -> int:
 ap = argparse.ArgumentParser()
 ap.add_argument('--checkpoint'); ap.add_argument('--episodes', type=int, default=10)
 ap.add_argument('--tasks', type=int, nargs='+', default=list(TASK_IDS))
+ap.add_argument('--refine-steps', type=int, default=None, help="T at inference (default: the checkpoint's)")
 args = ap.parse_args()
 for kind in ('play', 'noisy'):
     with np.load(f'data/datasets/cube-single-{kind}-v0-val.npz') as f:
@@ -53,7 +54,7 @@ from pad_mini.agent import load_batch_agent
 from pad_mini.checkpoint import load_raw
 torch.set_num_threads(1)
 env_name = 'cube-single-noisy-v0' if 'noisy' in str(load_raw(args.checkpoint).get('dataset', '')) else 'cube-single-play-v0'
-agent = load_batch_agent(args.checkpoint, None, 0)
+agent = load_batch_agent(args.checkpoint, None, 0, refine_steps=args.refine_steps)
 print(args.checkpoint, env_name, 'T =', agent.planner.cfg.refine_steps)
 from pad_mini.analysis import encode
 with np.load(f'data/datasets/{env_name}-val.npz') as f:
