@@ -43,6 +43,11 @@ def git_commit() -> str:
         return "unknown"
 
 
+def checkpoint_env(ckpt: dict) -> str:
+    """The env a checkpoint is evaluated on: the one whose dataset it was trained on."""
+    return "cube-single-noisy-v0" if "noisy" in str(ckpt.get("dataset", "")) else "cube-single-play-v0"
+
+
 PROTOCOL_BATCH = 10  # episodes of a task run side by side (``--envs``): they share the planner's draws
 
 
@@ -169,7 +174,7 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
 
     ckpt = load_raw(checkpoint)
     if env_name is None:
-        env_name = "cube-single-noisy-v0" if "noisy" in str(ckpt.get("dataset", "")) else "cube-single-play-v0"
+        env_name = checkpoint_env(ckpt)
     if env_name not in DATASETS:
         raise ValueError(f"unknown env {env_name!r}; choose one of {DATASETS}")
     bad = [k for k in tasks if k not in TASK_IDS]

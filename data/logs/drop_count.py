@@ -16,7 +16,7 @@ import argparse, sys
 import numpy as np, torch
 sys.path.insert(0, '.')
 from pad_mini.envs import TASK_IDS, OBS_LAYOUT
-from pad_mini.evaluate import protocol_episodes
+from pad_mini.evaluate import checkpoint_env, protocol_episodes
 
 Z, CONTACT = OBS_LAYOUT['cube_xyz'].start + 2, OBS_LAYOUT['gripper_contact'].start
 TABLE_Z, UP, FALL, AFTER = None, 0.3, 0.2, 8   # obs units (x10 of metres): 3 cm up, 2 cm fall, within 8 steps
@@ -53,7 +53,7 @@ if not args.checkpoint:
 from pad_mini.agent import load_batch_agent
 from pad_mini.checkpoint import load_raw
 torch.set_num_threads(1)
-env_name = 'cube-single-noisy-v0' if 'noisy' in str(load_raw(args.checkpoint).get('dataset', '')) else 'cube-single-play-v0'
+env_name = checkpoint_env(load_raw(args.checkpoint))
 agent = load_batch_agent(args.checkpoint, None, 0, refine_steps=args.refine_steps)
 print(args.checkpoint, env_name, 'T =', agent.planner.cfg.refine_steps)
 from pad_mini.analysis import encode

@@ -18,7 +18,7 @@ from pad_mini import analysis
 from pad_mini.agent import load_batch_agent
 from pad_mini.checkpoint import load_raw
 from pad_mini.envs import TASK_IDS
-from pad_mini.evaluate import protocol_episodes
+from pad_mini.evaluate import checkpoint_env, protocol_episodes
 
 ap = argparse.ArgumentParser()
 ap.add_argument('checkpoint'); ap.add_argument('episodes', type=int, nargs='?', default=10)
@@ -26,7 +26,7 @@ ap.add_argument('--refine-steps', type=int, default=None)
 args = ap.parse_args()
 torch.set_num_threads(1)
 ckpt = load_raw(args.checkpoint)
-env_name = 'cube-single-noisy-v0' if 'noisy' in str(ckpt.get('dataset', '')) else 'cube-single-play-v0'
+env_name = checkpoint_env(ckpt)
 agent = load_batch_agent(args.checkpoint, None, 0, refine_steps=args.refine_steps)
 states = analysis.load_states(env_name, 100, progress=False)
 probe = analysis.fit_probe(agent.planner, states)

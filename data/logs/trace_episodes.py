@@ -4,12 +4,12 @@ pad_mini.evaluate): every 4th step the cube-goal xy distance and height (cm), gr
 Usage: python data/logs/trace_episodes.py CHECKPOINT TASK EPISODES (comma-separated, e.g. 0,7)"""
 import sys, numpy as np, torch
 sys.path.insert(0, '.')
-from pad_mini.evaluate import protocol_episodes
+from pad_mini.evaluate import checkpoint_env, protocol_episodes
 from pad_mini.agent import load_batch_agent
 from pad_mini.checkpoint import load_raw
 torch.set_num_threads(1)
 ck = sys.argv[1]; task = int(sys.argv[2]); show = [int(x) for x in sys.argv[3].split(',')]
-env_name = 'cube-single-noisy-v0' if 'noisy' in str(load_raw(ck).get('dataset', '')) else 'cube-single-play-v0'
+env_name = checkpoint_env(load_raw(ck))
 agent = load_batch_agent(ck, None, 0)
 log = {i: [] for i in show}
 
