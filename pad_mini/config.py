@@ -183,6 +183,20 @@ def _cpu() -> PaDConfig:
     )
 
 
+def _cpu_wide() -> PaDConfig:
+    """The capacity lever of data/experiments.md (E34): the cpu preset with latent d=64 and
+    Transformer width 256 (every hidden layer widened with it; 2.0M parameters against the cpu
+    preset's 0.52M and the paper's 6.5M), and E's conv strides (2, 1), which pay for half of the
+    extra cost (``tests/benchmarks/train_throughput.py --variants``: 1.4x the cpu preset's step,
+    2.7x the cpu preset with strides (2, 1)). Everything else, and the recipe, as the cpu preset.
+    Not shipped; a multi-session run."""
+    cpu = _cpu()
+    return replace(cpu, name="cpu-wide",
+                   model=replace(cpu.model, latent_dim=64, width=256, conv_channels=(128, 256),
+                                 conv_strides=(2, 1), encoder_hidden=256, goal_hidden=256,
+                                 lambda_hidden=256, projector_hidden=256, idm_hidden=512))
+
+
 def _tiny() -> PaDConfig:
     """A model for tests and fast-mode notebooks: seconds, not minutes. Not for results."""
     return PaDConfig(
@@ -197,11 +211,11 @@ def _tiny() -> PaDConfig:
     )
 
 
-PRESETS = {"paper": _paper, "cpu": _cpu, "tiny": _tiny}
+PRESETS = {"paper": _paper, "cpu": _cpu, "cpu-wide": _cpu_wide, "tiny": _tiny}
 
 
 def preset(name: str, **overrides) -> PaDConfig:
-    """A named preset (``paper``, ``cpu``, ``tiny``), optionally with top-level overrides.
+    """A named preset (``paper``, ``cpu``, ``cpu-wide``, ``tiny``), optionally with top-level overrides.
 
     ``preset("cpu", train=replace(preset("cpu").train, steps=100))``.
     """

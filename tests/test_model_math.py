@@ -37,6 +37,22 @@ def test_paper_preset_is_almost_6_5M_parameters():
     assert 120_000 < proj < 140_000  # "130K-parameter projector" (Fig. 2)
 
 
+def test_cpu_wide_preset_widens_the_cpu_preset_and_nothing_else(small_dataset, tmp_path):
+    """E34's preset (data/experiments.md): d 64, width 256, strides (2, 1); the cpu recipe unchanged."""
+    from pad_mini.train import Trainer
+
+    cpu, wide = preset("cpu"), preset("cpu-wide")
+    n_cpu, n_wide = PaD(cpu).num_parameters(), PaD(wide).num_parameters()
+    assert 1.9e6 < n_wide < 2.2e6 and n_cpu < 0.6e6  # "2.05M parameters against 0.52M"
+    assert (wide.model.latent_dim, wide.model.width, wide.model.conv_strides) == (64, 256, (2, 1))
+    same = ("horizon", "max_past", "stride", "n_blocks", "n_heads", "goal_dims", "mlp_ratio")
+    assert all(getattr(wide.model, k) == getattr(cpu.model, k) for k in same)
+    assert wide.train == cpu.train and wide.plan == cpu.plan
+    cfg = replace(wide, train=replace(wide.train, batch_size=4, steps=2, log_every=1))
+    tr = Trainer(cfg, small_dataset, tmp_path / "wide.pt")
+    assert math.isfinite(tr.train_step()["loss"])
+
+
 def test_energy_gradgradcheck_float64():
     """Second order works through the hand-written attention (fused kernels have no double backward)."""
     model, mcfg = tiny_model(torch.float64, horizon=4, max_past=2, latent_dim=3)

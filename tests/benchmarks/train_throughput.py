@@ -120,11 +120,13 @@ def main():
               f"{flops / t2 / 1e9:.2f} GFLOP/s = {flops / t2 / peak:.0%} of matmul; "
               f"{flops / B / 1e6:.1f} MFLOP per window")
     if a.variants:
-        from dataclasses import replace
+        from dataclasses import asdict, replace
 
         base = preset("cpu")
+        wide = {k: v for k, v in asdict(preset("cpu-wide").model).items() if getattr(base.model, k) != v}
         variants = {"cpu": {}, "mlp_ratio 2": dict(mlp_ratio=2), "conv strides (2,1)": dict(conv_strides=(2, 1)),
-                    "width 96": dict(width=96, conv_channels=(64, 96), goal_hidden=96, lambda_hidden=96)}
+                    "width 96": dict(width=96, conv_channels=(64, 96), goal_hidden=96, lambda_hidden=96),
+                    "cpu-wide, strides (1,1)": dict(wide, conv_strides=(1, 1)), "cpu-wide": wide}
         for name, kw in variants.items():
             cfg = replace(base, model=replace(base.model, **kw))
             model = PaD(cfg)
