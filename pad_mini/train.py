@@ -326,6 +326,8 @@ class Trainer:
 
         tc = self.cfg.train
         end = min(tc.steps, stop_at) if stop_at is not None else tc.steps
+        if self.step >= end and (self.step < tc.steps or self.idm_step >= tc.idm_final_steps):
+            return  # nothing left (e.g. a finished stage rerun by a resume script): the file stays as it was
         last_ckpt, t_run = time.time(), time.time()
         bar = tqdm(total=end, initial=self.step, desc=f"train {self.cfg.name}", disable=not progress)
         t0 = time.time()

@@ -76,6 +76,16 @@ def test_existing_checkpoint_is_never_overwritten(tiny_checkpoint, small_dataset
     assert path.read_bytes() == before
 
 
+def test_resuming_a_finished_run_leaves_its_file_as_it_was(tiny_checkpoint, small_dataset, tmp_path):
+    """A resume script reruns finished stages (data/logs/strides_noisy_twelfth.sh): nothing to do, nothing written."""
+    src, _ = tiny_checkpoint
+    path = tmp_path / "done.pt"
+    path.write_bytes(src.read_bytes())
+    cfg = replace(preset("tiny"), train=replace(preset("tiny").train, steps=300))  # the fixture's run, finished
+    tr = train(cfg, small_dataset, path, progress=False, resume=True)
+    assert tr.step == 300 and path.read_bytes() == src.read_bytes()
+
+
 def test_bad_inputs_give_clear_errors(tiny_checkpoint, small_dataset, tmp_path, capsys):
     path, _ = tiny_checkpoint
     # a dataset of another dimension
