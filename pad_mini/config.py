@@ -154,7 +154,9 @@ def _cpu() -> PaDConfig:
       steps, as far as the evaluation goals lie (80-100 steps), with P_max=4 past latents
       (16 steps). Lead: an unstrided H=40 model never moved the cube; the strided one lifted it.
     - the convolution keeps the temporal resolution (strides 1,1), as in the strided lead;
-      measured: strides (2,1) would halve the step cost (README "Performance"), untested for control.
+      measured: strides (2,1) halve the step cost (README "Performance") but cost control at equal
+      updates (E31, play at 16K: 26 against 33 %; E32, noisy through its whole recipe: 45 against
+      E20's 63 % at T=8).
     - inverse dynamics decodes the s=4 actions between two planned latents (executed open loop).
     - batch 64 with lr 1e-3 -> 1e-4: lead: on this CPU the cost per window is linear in batch
       size, so small batches buy more updates for the same wall time.

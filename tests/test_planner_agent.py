@@ -255,7 +255,9 @@ def test_average_weights_is_the_mean_of_sibling_runs_and_plans(tiny_checkpoint, 
 @pytest.mark.skipif(not SHIPPED, reason="no shipped checkpoint in data/checkpoints yet")
 @pytest.mark.parametrize("path", SHIPPED, ids=[p.name for p in SHIPPED])
 def test_shipped_checkpoint_loads_and_plans(path):
-    assert path.stat().st_size < 20e6
+    # the two shipped files stay small; a committed resume state (E32's, E34's) carries its optimizer
+    shipped = path.name in ("pad_cpu_cube-single-play.pt", "pad_cpu_cube-single-noisy.pt")
+    assert path.stat().st_size < (20e6 if shipped else 40e6)
     agent = Agent.from_checkpoint(path, num_candidates=32)
     from pad_mini.envs import make_eval_env
 
