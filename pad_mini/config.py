@@ -187,7 +187,7 @@ def _cpu() -> PaDConfig:
 
 def _cpu_wide() -> PaDConfig:
     """The capacity lever of data/experiments.md (E34): the cpu preset with latent d=64 and
-    Transformer width 256 (every hidden layer widened with it; 2.0M parameters against the cpu
+    Transformer width 256 (every hidden layer widened with it; 2.05M parameters against the cpu
     preset's 0.52M and the paper's 6.5M), and E's conv strides (2, 1), which pay for half of the
     extra cost (``tests/benchmarks/train_throughput.py --variants``: 1.4x the cpu preset's step,
     2.7x the cpu preset with strides (2, 1)). Everything else, and the recipe, as the cpu preset.
