@@ -22,6 +22,7 @@ from typing import Callable
 import numpy as np
 
 from .agent import BatchAgent, load_batch_agent
+from .analysis import kind_of
 from .planner import Plan
 from .layout import CUBE_DIMS, DATASETS, OBS_LAYOUT, TASK_IDS, TASK_NAMES
 
@@ -45,7 +46,7 @@ def git_commit() -> str:
 
 def checkpoint_env(ckpt: dict) -> str:
     """The env a checkpoint is evaluated on: the one whose dataset it was trained on."""
-    return "cube-single-noisy-v0" if "noisy" in str(ckpt.get("dataset", "")) else "cube-single-play-v0"
+    return f"cube-single-{kind_of(ckpt.get('dataset', ''))}-v0"
 
 
 PROTOCOL_BATCH = 10  # episodes of a task run side by side (``--envs``): they share the planner's draws

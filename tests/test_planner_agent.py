@@ -8,6 +8,7 @@ import pytest
 import torch
 
 from pad_mini import Agent
+from pad_mini.analysis import KINDS, checkpoint_path
 from pad_mini.agent import load_batch_agent
 from pad_mini.config import PaDConfig, preset
 from pad_mini.evaluate import evaluate, main as evaluate_main, run_episodes
@@ -256,7 +257,7 @@ def test_average_weights_is_the_mean_of_sibling_runs_and_plans(tiny_checkpoint, 
 @pytest.mark.parametrize("path", SHIPPED, ids=[p.name for p in SHIPPED])
 def test_shipped_checkpoint_loads_and_plans(path):
     # the two shipped files stay small; a committed resume state (E32's, E34's) carries its optimizer
-    shipped = path.name in ("pad_cpu_cube-single-play.pt", "pad_cpu_cube-single-noisy.pt")
+    shipped = path in [checkpoint_path(k) for k in KINDS]
     assert path.stat().st_size < (20e6 if shipped else 40e6)
     agent = Agent.from_checkpoint(path, num_candidates=32)
     from pad_mini.envs import make_eval_env
