@@ -139,6 +139,7 @@ class Trainer:
         self.opt, self.sched, self.idm_opt = make_optimizers(self.model, self.idm, cfg)
         self.gen = torch.Generator().manual_seed(seed)
         self.seed, self.step, self.wall = seed, 0, 0.0
+        self.wrote = True                          # False after a run() that had nothing left to do
         self.idm_step = 0
         self.provenance: dict = {}                 # an average's sources, kept by a g fine-tuned from it
         self.log_path = Path(log_path) if log_path else self.out.with_suffix(".log.jsonl")
@@ -326,7 +327,8 @@ class Trainer:
 
         tc = self.cfg.train
         end = min(tc.steps, stop_at) if stop_at is not None else tc.steps
-        if self.step >= end and (self.step < tc.steps or self.idm_step >= tc.idm_final_steps):
+        self.wrote = not (self.step >= end and (self.step < tc.steps or self.idm_step >= tc.idm_final_steps))
+        if not self.wrote:
             return  # nothing left (e.g. a finished stage rerun by a resume script): the file stays as it was
         last_ckpt, t_run = time.time(), time.time()
         bar = tqdm(total=end, initial=self.step, desc=f"train {self.cfg.name}", disable=not progress)
@@ -507,7 +509,8 @@ def main(argv=None) -> int:
     except (FileNotFoundError, FileExistsError, ValueError, FloatingPointError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    print(f"saved {args.out} at step {tr.step} ({tr.model.num_parameters():,} parameters, "
+    done = "saved" if tr.wrote else "nothing left to train: unchanged"
+    print(f"{done} {args.out} at step {tr.step} ({tr.model.num_parameters():,} parameters, "
           f"{tr.wall / 60:.1f} min of training)")
     return 0
 

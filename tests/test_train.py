@@ -76,7 +76,7 @@ def test_existing_checkpoint_is_never_overwritten(tiny_checkpoint, small_dataset
     assert path.read_bytes() == before
 
 
-def test_resuming_a_finished_run_leaves_its_file_as_it_was(tiny_checkpoint, small_dataset, tmp_path):
+def test_resuming_a_finished_run_leaves_its_file_as_it_was(tiny_checkpoint, small_dataset, tmp_path, capsys):
     """A resume script reruns finished stages (data/logs/strides_noisy_twelfth.sh): nothing to do, nothing written."""
     src, _ = tiny_checkpoint
     path = tmp_path / "done.pt"
@@ -84,6 +84,10 @@ def test_resuming_a_finished_run_leaves_its_file_as_it_was(tiny_checkpoint, smal
     cfg = replace(preset("tiny"), train=replace(preset("tiny").train, steps=300))  # the fixture's run, finished
     tr = train(cfg, small_dataset, path, progress=False, resume=True)
     assert tr.step == 300 and path.read_bytes() == src.read_bytes()
+    # the CLI says so, instead of "saved" (logs/wide_noisy_sixteenth.out said "saved" of a file it had not written)
+    assert main(["--dataset", str(small_dataset), "--preset", "tiny", "--steps", "300", "--out", str(path),
+                 "--resume"]) == 0
+    assert "nothing left to train: unchanged" in capsys.readouterr().out and path.read_bytes() == src.read_bytes()
 
 
 def test_bad_inputs_give_clear_errors(tiny_checkpoint, small_dataset, tmp_path, capsys):
