@@ -16,7 +16,7 @@ from pad_mini.curve import offline_metrics
 
 torch.set_num_threads(1)
 CK = Path("data/checkpoints")
-RUNS = {"play": ["8k", "16k", "24k", "32k", "40k"], "noisy": ["8k", "16k", "24k", "32k", "40k", "32k-lowlr", "40k-lowlr", "40k-lowlr2", "32k-lowlr-seed1"]}
+RUNS = {"play": ["8k", "16k", "24k", "32k", "40k"], "noisy": ["8k", "16k", "24k", "32k", "40k", "32k-lowlr", "40k-lowlr", "40k-lowlr2", "32k-lowlr-seed1", "24k-s21", "16k-wide", "24k-wide"]}
 OUT = Path("data/results/offline_ladder.json")
 only = set(sys.argv[1:])
 out = json.loads(OUT.read_text()) if only and OUT.exists() else {}
