@@ -1,6 +1,6 @@
 """Seconds per planning call of the shipped noisy file (B=64, T=8) with 1 and with 2 torch threads,
 run beside a one-thread training on this 2-core machine (why notebook 05's closed-loop cell
-slows down when something else runs). Usage: .venv/bin/python data/logs/plan_threads.py"""
+slows down when something else runs). Not a test. Usage: .venv/bin/python tests/benchmarks/plan_threads.py"""
 import time
 
 import torch
