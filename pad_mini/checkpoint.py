@@ -145,16 +145,36 @@ def average_weights(srcs, dst) -> dict:
     return out["averaged_from"]
 
 
+def strip_training_state(src, dst) -> dict:
+    """Write to ``dst`` a weights-only copy of ``src`` (no optimizer, scheduler or RNG state): what
+    a shipped file needs, about a third of a resumable one's size. The source is kept; ``dst`` must
+    be a new file. The copy plans as the source does but cannot be resumed; its ``stripped_from``
+    names the source. Returns ``stripped_from``."""
+    src, dst = Path(src), Path(dst)
+    if dst.exists() or dst.resolve() == src.resolve():
+        raise FileExistsError(f"{dst} exists: choose a new --out (strip never overwrites a checkpoint)")
+    ck = load_raw(src)
+    out = {k: v for k, v in ck.items() if k not in TRAINING_STATE}
+    out["stripped_from"] = {"path": str(src), "step": ck["step"], "idm_step": ck.get("idm_step")}
+    save_atomic(out, dst)
+    return out["stripped_from"]
+
+
 def main(argv=None) -> int:
     """``python -m pad_mini.checkpoint set-plan SRC --out DST --refine-steps 4``;
-    ``python -m pad_mini.checkpoint average A.pt B.pt ... --out SOUP.pt``."""
+    ``python -m pad_mini.checkpoint average A.pt B.pt ... --out SOUP.pt``;
+    ``python -m pad_mini.checkpoint strip SRC --out WEIGHTS.pt``."""
     ap = argparse.ArgumentParser(prog="python -m pad_mini.checkpoint",
                                  description="Change a checkpoint's stored inference settings (Alg. 2), "
-                                             "or average the weights of several runs.")
+                                             "average the weights of several runs, or strip a "
+                                             "checkpoint to its weights.")
     sub = ap.add_subparsers(dest="cmd", required=True)
     av = sub.add_parser("average", help="write the average of the weights of SRC... to --out")
     av.add_argument("srcs", type=Path, nargs="+")
     av.add_argument("--out", required=True, type=Path, help="a new file")
+    st = sub.add_parser("strip", help="write a weights-only copy of SRC (no optimizer state) to --out")
+    st.add_argument("src", type=Path)
+    st.add_argument("--out", required=True, type=Path, help="a new file")
     sp = sub.add_parser("set-plan", help="copy SRC to --out with new plan settings")
     sp.add_argument("src", type=Path)
     sp.add_argument("--out", required=True, type=Path, help="may equal SRC (replaced atomically)")
@@ -169,6 +189,14 @@ def main(argv=None) -> int:
             print(f"error: {e}", file=sys.stderr)
             return 2
         print(f"wrote {args.out}: the average of {len(args.srcs)} checkpoints' weights")
+        return 0
+    if args.cmd == "strip":
+        try:
+            strip_training_state(args.src, args.out)
+        except (FileNotFoundError, FileExistsError, ValueError) as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+        print(f"wrote {args.out}: the weights of {args.src}, without its optimizer state")
         return 0
     settings = {k: v for k, v in vars(args).items() if k not in ("cmd", "src", "out") and v is not None}
     if not settings:

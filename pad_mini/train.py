@@ -163,6 +163,10 @@ class Trainer:
                              "(`checkpoint average`): it plans but has no optimizer state to resume; "
                              "resume one of its sources instead (or start a new run from it with "
                              "--init-from, or fine-tune its g with --idm-from)")
+        if "stripped_from" in ck:
+            raise ValueError(f"{path} is a weights-only copy of {ck['stripped_from']['path']} (`checkpoint "
+                             "strip`): it plans but has no optimizer state to resume; resume its source "
+                             "instead (or start a new run from it with --init-from)")
         if PaDConfig.from_dict(ck["config"]).model != self.cfg.model:  # fields added since: their defaults
             raise ValueError(f"{path} was trained with preset {ck['config']['name']!r} and another model "
                              f"config; resume it with that preset, or write to a new --out")
@@ -391,8 +395,9 @@ def finetune_idm(src, dataset, out, latents: str = "refined", steps: int = 2000,
     ``gap`` given: g(z_t, z_{t+gap}) -> the s actions after z_t, trained afresh (new initialisation
     and optimiser), also when ``gap`` equals the source's (the control for another gap).
 
-    A ``checkpoint average`` as ``src`` gives its weights to a fresh g optimizer, and ``out`` keeps
-    its ``averaged_from``: it plans, but like the average it cannot be resumed.
+    A ``checkpoint average`` or ``checkpoint strip`` as ``src`` gives its weights to a fresh g
+    optimizer, and ``out`` keeps its ``averaged_from`` / ``stripped_from``: it plans, but like its
+    source it cannot be resumed.
 
     ``python -m pad_mini.train --dataset D --idm-from SRC.pt --idm-latents refined --out NEW.pt``
     """
@@ -413,9 +418,9 @@ def finetune_idm(src, dataset, out, latents: str = "refined", steps: int = 2000,
     tr = Trainer(cfg, dataset, out, seed, device)
     if src.with_suffix(".log.jsonl").exists():
         shutil.copyfile(src.with_suffix(".log.jsonl"), tr.log_path)
-    if "averaged_from" in raw:  # an average: its weights, a fresh g optimizer; the result stays an average
-        tr.load_weights(src, raw)
-        tr.provenance = {k: raw[k] for k in ("averaged_from", "shared_wall_time_s") if k in raw}
+    if "averaged_from" in raw or "stripped_from" in raw:  # no optimizer state: its weights, a fresh g
+        tr.load_weights(src, raw)                            # optimizer; the result stays what it was
+        tr.provenance = {k: raw[k] for k in ("averaged_from", "shared_wall_time_s", "stripped_from") if k in raw}
     else:
         tr.load(src)
     if tr.step < cfg.train.steps:

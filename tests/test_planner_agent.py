@@ -253,6 +253,31 @@ def test_average_weights_is_the_mean_of_sibling_runs_and_plans(tiny_checkpoint, 
     assert "another model config" in capsys.readouterr().err and not (tmp_path / "bad.pt").exists()
 
 
+def test_strip_keeps_the_weights_and_drops_the_training_state(tiny_checkpoint, small_dataset, tmp_path, capsys):
+    from pad_mini.checkpoint import TRAINING_STATE, load_raw, main as checkpoint_main
+    from pad_mini.train import train
+
+    src = tiny_checkpoint[0]
+    before = src.read_bytes()
+    dst = tmp_path / "weights.pt"
+    assert checkpoint_main(["strip", str(src), "--out", str(dst)]) == 0
+    assert src.read_bytes() == before                             # the source is never touched
+    a, b = load_raw(src), load_raw(dst)
+    assert not set(TRAINING_STATE) & set(b) and b["stripped_from"]["step"] == a["step"]
+    assert dst.stat().st_size < src.stat().st_size
+    for part in ("model", "idm"):
+        assert all(torch.equal(a[part][k], b[part][k]) for k in a[part])
+    assert load_batch_agent(dst).planner.cfg == PaDConfig.from_dict(a["config"]).plan
+    cfg = preset("tiny")
+    with pytest.raises(ValueError, match="weights-only copy"):
+        train(replace(cfg, train=replace(cfg.train, steps=320)), small_dataset, dst, progress=False, resume=True)
+    written = dst.read_bytes()
+    capsys.readouterr()
+    assert checkpoint_main(["strip", str(src), "--out", str(dst)]) == 2   # never overwrites
+    assert "choose a new --out" in capsys.readouterr().err and dst.read_bytes() == written
+    assert checkpoint_main(["strip", str(tmp_path / "none.pt"), "--out", str(tmp_path / "x.pt")]) == 2
+
+
 @pytest.mark.skipif(not SHIPPED, reason="no shipped checkpoint in data/checkpoints yet")
 @pytest.mark.parametrize("path", SHIPPED, ids=[p.name for p in SHIPPED])
 def test_shipped_checkpoint_loads_and_plans(path):
