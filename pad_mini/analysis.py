@@ -1328,8 +1328,10 @@ def budget_table_md() -> str:
          runs(lambda r: f"{r['episodes_per_task']} x 1")),
     ]
     for kind, r in ress.items():
-        if r is not None and PaDConfig.from_dict(r["config"]).model != m:
-            rows.append((f"note ({kind})", "", f"its checkpoint's model config differs from the cpu preset: {r['config']['name']!r}"))
+        rcfg = PaDConfig.from_dict(r["config"]) if r is not None else None
+        if rcfg is not None and rcfg.model != m:
+            rows.append((f"note ({kind})", "", f"its checkpoint's model config differs from the cpu preset: "
+                         f"{r['config']['name']!r}, {PaD(rcfg).num_parameters() / 1e6:.2f}M parameters f + E + p"))
     return "| | paper | ours (cpu preset) |\n|---|---|---|\n" + "\n".join(f"| {a} | {b} | {c} |" for a, b, c in rows)
 
 
