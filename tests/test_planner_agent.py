@@ -276,12 +276,19 @@ def test_strip_keeps_the_weights_and_drops_the_training_state(tiny_checkpoint, s
     assert checkpoint_main(["strip", str(src), "--out", str(dst)]) == 2   # never overwrites
     assert "choose a new --out" in capsys.readouterr().err and dst.read_bytes() == written
     assert checkpoint_main(["strip", str(tmp_path / "none.pt"), "--out", str(tmp_path / "x.pt")]) == 2
+    from pad_mini.train import finetune_idm                      # g fine-tunes from the copy, which stays a copy
+
+    tuned = tmp_path / "weights-idm.pt"
+    finetune_idm(dst, small_dataset, tuned, latents="encoded", steps=3, progress=False)
+    t = load_raw(tuned)
+    assert t["stripped_from"] == b["stripped_from"] and all(torch.equal(b["model"][k], t["model"][k]) for k in b["model"])
+    assert dst.read_bytes() == written
 
 
 @pytest.mark.skipif(not SHIPPED, reason="no shipped checkpoint in data/checkpoints yet")
 @pytest.mark.parametrize("path", SHIPPED, ids=[p.name for p in SHIPPED])
 def test_shipped_checkpoint_loads_and_plans(path):
-    # the two shipped files stay small; a committed resume state (E32's, E34's) carries its optimizer
+    # the two shipped files stay small; a committed resume state (E32's, E35's) carries its optimizer
     shipped = path in [checkpoint_path(k) for k in KINDS]
     assert path.stat().st_size < (20e6 if shipped else 40e6)
     agent = Agent.from_checkpoint(path, num_candidates=32)
