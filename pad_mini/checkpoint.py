@@ -160,6 +160,17 @@ def strip_training_state(src, dst) -> dict:
     return out["stripped_from"]
 
 
+def _report(call, done) -> int:
+    """Run one CLI command: ``done(result)`` on stdout and 0, or the error on stderr and 2."""
+    try:
+        result = call()
+    except (FileNotFoundError, FileExistsError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print(done(result))
+    return 0
+
+
 def main(argv=None) -> int:
     """``python -m pad_mini.checkpoint set-plan SRC --out DST --refine-steps 4``;
     ``python -m pad_mini.checkpoint average A.pt B.pt ... --out SOUP.pt``;
@@ -183,31 +194,16 @@ def main(argv=None) -> int:
     sp.add_argument("--lambda-scale", type=float, default=None, help="selection logits = -scale * lambda (paper: 1)")
     args = ap.parse_args(argv)
     if args.cmd == "average":
-        try:
-            average_weights(args.srcs, args.out)
-        except (FileNotFoundError, FileExistsError, ValueError) as e:
-            print(f"error: {e}", file=sys.stderr)
-            return 2
-        print(f"wrote {args.out}: the average of {len(args.srcs)} checkpoints' weights")
-        return 0
+        return _report(lambda: average_weights(args.srcs, args.out),
+                       lambda _: f"wrote {args.out}: the average of {len(args.srcs)} checkpoints' weights")
     if args.cmd == "strip":
-        try:
-            strip_training_state(args.src, args.out)
-        except (FileNotFoundError, FileExistsError, ValueError) as e:
-            print(f"error: {e}", file=sys.stderr)
-            return 2
-        print(f"wrote {args.out}: the weights of {args.src}, without its optimizer state")
-        return 0
+        return _report(lambda: strip_training_state(args.src, args.out),
+                       lambda _: f"wrote {args.out}: the weights of {args.src}, without its optimizer state")
     settings = {k: v for k, v in vars(args).items() if k not in ("cmd", "src", "out") and v is not None}
     if not settings:
         ap.error("give at least one setting, e.g. --refine-steps 4")
-    try:
-        plan = set_plan_settings(args.src, args.out, **settings)
-    except (FileNotFoundError, ValueError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    print(f"wrote {args.out} with plan settings {plan}")
-    return 0
+    return _report(lambda: set_plan_settings(args.src, args.out, **settings),
+                   lambda plan: f"wrote {args.out} with plan settings {plan}")
 
 
 if __name__ == "__main__":
