@@ -5,19 +5,13 @@
 # at T=8 (eval seed 0), side by side.
 # Needs data/checkpoints/pad_cpu_cube-single-noisy-48k-widefirst24lr2-2.pt (committed) and
 # ...-48k-widefirst24lr1.pt (data/logs/wide_48k_twentysecond.sh regenerates it from E34's 44K file).
+# Each stage is one data/logs/wide_stage.sh; when this ran (its commands the same), both reads
+# started after both stages, where each read now starts when its own stage ends.
 # Usage: nohup data/logs/wide_52k_twentythird.sh > data/logs/wide_52k_twentythird.out 2>&1 &
 set -e
 cd "$(dirname "$0")/../.."
-flags="--first-weight 24 --preset cpu-wide"
-data/logs/branch_cpu.sh noisy -48k-widefirst24lr2-2 52000 widefirst24lr2-3 --lr 2e-4 --lr-min 2e-5 $flags \
-  > data/logs/wide_52k_lr2_twentythird.out 2>&1 &
+data/logs/wide_stage.sh -48k-widefirst24lr2-2 52000 widefirst24lr2-3 2e-4 2e-5 lr2 twentythird &
 a=$!
-data/logs/branch_cpu.sh noisy -48k-widefirst24lr1 52000 widefirst24lr1-2 --lr 1e-4 --lr-min 1e-5 $flags \
-  > data/logs/wide_52k_lr1_twentythird.out 2>&1 &
+data/logs/wide_stage.sh -48k-widefirst24lr1 52000 widefirst24lr1-2 1e-4 1e-5 lr1 twentythird &
 b=$!
-wait $a; wait $b
-for run in widefirst24lr2-3 widefirst24lr1-2; do
-  data/logs/eval_run.sh pad_cpu_cube-single-noisy-52k-$run --refine-steps 8 \
-    --out data/results/pad_cpu_cube-single-noisy-52k-$run-T8.json > data/logs/eval_noisy_52k_${run}_T8_twentythird.out 2>&1 &
-done
-wait
+wait $a; wait $b   # a failed stage fails the script
