@@ -56,6 +56,7 @@ class TrainConfig:
     grad_clip: float = 1.0            # outer gradient-norm clipping
     refine_steps: int = 2             # T (App. B)
     first_weight: float = 1.0         # loss weight of the first future latent against 1 for each other (paper: 1)
+    goal_weight: float = 1.0          # loss weight of each window's goal latent (G, Sec. 4.3) against 1 (paper: 1)
     idm_lr: float = 3e-4              # inverse dynamics: its own Adam, detached latents
     idm_final_steps: int = 0          # extra g-only steps on the final frozen encoder
     idm_latents: str = "encoded"      # g's inputs in those steps: 'encoded' f(s_t), f(s_t+s) (Sec. 4.5), or

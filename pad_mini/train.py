@@ -25,7 +25,7 @@ from .config import PaDConfig, preset
 from .model import PaD, InverseDynamics
 from .normalize import Normalizer
 from .refine import refine
-from .relabel import WindowSampler, Windows, corrupt
+from .relabel import WindowSampler, Windows, corrupt, goal_index
 
 
 def encode_windows(model: PaD, norm: Normalizer, w: Windows, device):
@@ -36,20 +36,30 @@ def encode_windows(model: PaD, norm: Normalizer, w: Windows, device):
     return z_past, z_clean, norm(w.goal.to(device)), w.lam.to(device)
 
 
-def latent_loss(z, z_clean, first_weight: float = 1.0):
-    """Smooth-L1 between a trajectory (B, H, D) and z_clean (Alg. 1 line 12). ``first_weight`` w
-    weighs the first future latent w times each other one (a weighted mean over positions, so
-    w = 1 is the paper's plain mean); a cpu-preset option, the first transition being the one executed."""
-    if first_weight == 1.0:
+def latent_loss(z, z_clean, first_weight: float = 1.0, goal_weight: float = 1.0, goal_pos=None):
+    """Smooth-L1 between a trajectory (B, H, D) and z_clean (Alg. 1 line 12), as a weighted mean over
+    positions, so w = 1 everywhere is the paper's plain mean. cpu-preset options:
+    ``first_weight`` weighs the first future latent (the transition executed) w times each other one;
+    ``goal_weight`` weighs, in each window, the latent of its hindsight goal (0-based position
+    ``goal_pos`` (B,), G - 1 of Sec. 4.3), the plan's end that the goal token names."""
+    if first_weight == 1.0 and goal_weight == 1.0:
         return F.smooth_l1_loss(z, z_clean)
-    per_pos = F.smooth_l1_loss(z, z_clean, reduction="none").mean(dim=(0, 2))   # (H,)
-    weights = torch.ones_like(per_pos)
-    weights[0] = first_weight
-    return (weights * per_pos).sum() / weights.sum()
+    if goal_weight == 1.0:
+        per_pos = F.smooth_l1_loss(z, z_clean, reduction="none").mean(dim=(0, 2))   # (H,)
+        weights = torch.ones_like(per_pos)
+        weights[0] = first_weight
+        return (weights * per_pos).sum() / weights.sum()
+    if goal_pos is None:
+        raise ValueError("goal_weight needs goal_pos, each window's goal latent position (B,)")
+    per = F.smooth_l1_loss(z, z_clean, reduction="none").mean(dim=2)   # (B, H)
+    weights = torch.ones_like(per)                                      # (B, H)
+    weights[:, 0] = first_weight
+    weights[torch.arange(per.shape[0]), goal_pos] = goal_weight          # the goal's latent, per window
+    return (weights * per).sum() / weights.sum()
 
 
 def pad_loss(model: PaD, norm: Normalizer, w: Windows, gen: torch.Generator, steps: int, device,
-             with_stats: bool = False, first_weight: float = 1.0):
+             with_stats: bool = False, first_weight: float = 1.0, goal_weight: float = 1.0):
     """Alg. 1: corrupt, refine T steps (second order), sum of smooth-L1 to z_clean.
 
     Returns ``(loss, stats)``; ``stats`` holds per-step losses (and, with
@@ -58,7 +68,10 @@ def pad_loss(model: PaD, norm: Normalizer, w: Windows, gen: torch.Generator, ste
     z_past, z_clean, goal, lam = encode_windows(model, norm, w, device)
     z0, _ = corrupt(z_clean, gen)                                       # Alg. 1 lines 4-6
     ref = refine(model, z0, z_past, goal, lam, steps, create_graph=True)  # Alg. 1 lines 8-14
-    step_losses = [latent_loss(z, z_clean, first_weight) for z in ref.latents[1:]]  # Alg. 1 line 12
+    mc = model.cfg                                                      # ModelConfig
+    goal_pos = (goal_index(lam, mc.max_past, mc.horizon) - 1).clamp(0, mc.horizon - 1)  # (B,) G - 1, Sec. 4.3
+    step_losses = [latent_loss(z, z_clean, first_weight, goal_weight, goal_pos)
+                   for z in ref.latents[1:]]                            # Alg. 1 line 12
     loss = torch.stack(step_losses).sum()
     stats = {f"loss_step{t + 1}": l.item() for t, l in enumerate(step_losses)}
     if with_stats:
@@ -175,7 +188,7 @@ class Trainer:
             raise ValueError(f"{path} was trained with seed {ck['seed']}: resume it without --seed (or with "
                              f"--seed {ck['seed']}); a new seed can start only a new cycle (--steps above "
                              f"{ck['config']['train']['steps']})")
-        for field, default in (("first_weight", 1.0), ("refine_steps", 2)):   # loss settings: fixed within a cycle
+        for field, default in (("first_weight", 1.0), ("goal_weight", 1.0), ("refine_steps", 2)):   # loss settings: fixed within a cycle
             ck_value = ck["config"]["train"].get(field, default)
             if ck_value != getattr(self.cfg.train, field) and not extend:    # before any write
                 flag = "--" + field.replace("_", "-")
@@ -231,7 +244,7 @@ class Trainer:
         self.sched = torch.optim.lr_scheduler.CosineAnnealingLR(self.opt, T_max=tc.steps - self.step,
                                                                 eta_min=tc.lr_min)
         return {"to_steps": tc.steps, "lr": tc.lr, "lr_min": tc.lr_min, "first_weight": tc.first_weight,
-                "refine_steps": tc.refine_steps}
+                "goal_weight": tc.goal_weight, "refine_steps": tc.refine_steps}
 
     def load_weights(self, path, ck: dict | None = None) -> dict:
         """f, E, p, eta, g, the normalizer, the step and the training time of ``path`` (any finished run,
@@ -279,7 +292,8 @@ class Trainer:
         where = f"at step {self.step + 1}; the last good checkpoint is {self.out} (step <= {self.step})"
         try:
             loss, stats, z_past, z_clean = pad_loss(self.model, self.norm, w, self.gen, self.cfg.train.refine_steps,
-                                                    self.device, with_stats, self.cfg.train.first_weight)
+                                                    self.device, with_stats, self.cfg.train.first_weight,
+                                                    self.cfg.train.goal_weight)
         except FloatingPointError as e:  # a non-finite inner gradient (refine_step)
             raise FloatingPointError(f"{e} {where}") from None
         if not torch.isfinite(loss):
@@ -445,6 +459,9 @@ def main(argv=None) -> int:
     ap.add_argument("--lr-min", type=float, default=None, help="end of the cosine schedule (default: the preset's)")
     ap.add_argument("--first-weight", type=float, default=None,
                     help="weight of the first future latent in the loss against 1 for each other (paper: 1)")
+    ap.add_argument("--goal-weight", type=float, default=None,
+                    help="weight of each window's goal latent (position G of Sec. 4.3) in the loss against "
+                         "1 for each other (paper: 1)")
     ap.add_argument("--refine-steps", type=int, default=None,
                     help="T refinement steps in the loss (Alg. 1); the stored plan setting follows it, as "
                          "the paper plans with the training T (default: the preset's)")
@@ -479,6 +496,7 @@ def main(argv=None) -> int:
     cfg = preset(args.preset)
     tr_over = {k: v for k, v in dict(steps=args.steps, batch_size=args.batch_size, lr=args.lr,
                                         lr_min=args.lr_min, first_weight=args.first_weight,
+                                        goal_weight=args.goal_weight,
                                         refine_steps=args.refine_steps).items() if v is not None}
     m_over = {}
     if args.goal_dims:
@@ -500,10 +518,10 @@ def main(argv=None) -> int:
         print(f"error: --lr-min {cfg.train.lr_min:g} is above the learning rate {cfg.train.lr:g}; "
               "the cosine schedule decays from lr to lr_min: pass a smaller --lr-min", file=sys.stderr)
         return 2
-    if cfg.train.first_weight <= 0:
-        print(f"error: --first-weight {cfg.train.first_weight:g} must be positive (1 = the paper's plain mean)",
-              file=sys.stderr)
-        return 2
+    for flag, value in (("--first-weight", cfg.train.first_weight), ("--goal-weight", cfg.train.goal_weight)):
+        if value <= 0:
+            print(f"error: {flag} {value:g} must be positive (1 = the paper's plain mean)", file=sys.stderr)
+            return 2
     try:
         if args.idm_from is not None:
             tr = finetune_idm(args.idm_from, args.dataset, args.out, args.idm_latents, args.idm_steps,

@@ -364,6 +364,40 @@ def test_first_weight_weighs_the_first_future_latent(capsys):
     assert "--first-weight 0 must be positive" in capsys.readouterr().err
 
 
+def test_goal_weight_weighs_each_windows_goal_latent(small_dataset, capsys):
+    """goal_weight w weighs, per window, the latent at its goal's position (G - 1, Sec. 4.3) w times
+    each other one; the position pad_loss gives is where the sampler put the goal state."""
+    from pad_mini.relabel import goal_index
+    from pad_mini.train import latent_loss
+
+    z_clean = torch.zeros(2, 4, 3)                                           # (B, H, D)
+    z = torch.zeros(2, 4, 3)
+    z[0, 2] = 0.5                                                            # window 0: error at position 2
+    z[1, 1] = 0.5                                                            # window 1: error at position 1
+    per = 0.5 * 0.5 ** 2                                                     # smooth-L1 below beta=1, per (b, h)
+    plain = torch.nn.functional.smooth_l1_loss(z, z_clean)
+    assert torch.allclose(latent_loss(z, z_clean, goal_weight=1.0, goal_pos=torch.tensor([2, 3])), plain)
+    # window 0's goal at its error (weight 5), window 1's elsewhere: (5 per + per) / (2 * (5 + 3))
+    assert torch.allclose(latent_loss(z, z_clean, goal_weight=5.0, goal_pos=torch.tensor([2, 3])),
+                          torch.tensor(6 * per / 16))
+    # with first_weight 4 too: both windows' errors sit on their goal latents, weights 4 + 5 + 1 + 1 each
+    assert torch.allclose(latent_loss(z, z_clean, first_weight=4.0, goal_weight=5.0, goal_pos=torch.tensor([2, 1])),
+                          torch.tensor(10 * per / (2 * (4 + 5 + 2))))
+    with pytest.raises(ValueError, match="goal_pos"):
+        latent_loss(z, z_clean, goal_weight=5.0)
+    from pad_mini import data as data_mod
+    from pad_mini.relabel import WindowSampler
+
+    cfg = preset("tiny")
+    ds = data_mod.load(small_dataset)
+    sampler = WindowSampler(ds["observations"], ds["actions"], data_mod.episode_bounds(ds), cfg.model)
+    w = sampler.sample(64, torch.Generator().manual_seed(0))
+    pos = goal_index(w.lam, cfg.model.max_past, cfg.model.horizon) - 1       # (B,) as pad_loss computes it
+    assert torch.equal(w.future[torch.arange(64), pos], w.goal)
+    assert main(["--dataset", "x.npz", "--out", "y.pt", "--goal-weight", "-1"]) == 2
+    assert "--goal-weight -1 must be positive" in capsys.readouterr().err
+
+
 def test_a_run_mid_cycle_keeps_its_first_weight(small_dataset, tmp_path):
     """Resuming a stopped run with another --first-weight is refused before anything is written."""
     cfg = preset("tiny")
