@@ -167,7 +167,10 @@ def _cpu() -> PaDConfig:
     - options measured and left at the paper's values in the preset (data/experiments.md):
       ``idm_gap`` (g reading the plan k latents ahead; L18-L22: no gain at equal training) and
       ``first_weight`` (the first future latent weighted in the loss; used for both shipped files'
-      last 4K updates through ``--first-weight 24``, E15/E20/E30; not tried from scratch) and
+      last 4K updates through ``--first-weight 24``, E15/E20/E30; not tried from scratch),
+      ``goal_weight`` (each window's goal latent weighted in the loss, ``--goal-weight``; on the
+      wide line's 52K stage G1 / G2: 77 / 76 % on eval seed 0 against 63 / 71 % without it, 69 / 81 %
+      on eval seed 1; in no shipped file yet) and
       ``warm_start`` (candidates started from the previous plan; W1/W2: 69 -> 25 % on noisy,
       78 -> 60 % on play, so every candidate starts from noise as in Alg. 2).
     - planning: B=64 candidates (measured: a call costs ~2 ms per candidate on one core, so the

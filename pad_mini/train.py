@@ -41,10 +41,11 @@ def latent_loss(z, z_clean, first_weight: float = 1.0, goal_weight: float = 1.0,
     positions, so w = 1 everywhere is the paper's plain mean. cpu-preset options:
     ``first_weight`` weighs the first future latent (the transition executed) w times each other one;
     ``goal_weight`` weighs, in each window, the latent of its hindsight goal (0-based position
-    ``goal_pos`` (B,), G - 1 of Sec. 4.3), the plan's end that the goal token names."""
+    ``goal_pos`` (B,), G - 1 of Sec. 4.3), the plan's end that the goal token names (where the two
+    positions meet, P_max = 1 and G = 1, the goal's weight holds)."""
     if first_weight == 1.0 and goal_weight == 1.0:
         return F.smooth_l1_loss(z, z_clean)
-    if goal_weight == 1.0:
+    if goal_weight == 1.0:  # the per-position form earlier runs used, kept so that they resume bit for bit
         per_pos = F.smooth_l1_loss(z, z_clean, reduction="none").mean(dim=(0, 2))   # (H,)
         weights = torch.ones_like(per_pos)
         weights[0] = first_weight
