@@ -15,6 +15,7 @@ CLI::
 from __future__ import annotations
 
 import argparse
+import hashlib
 import multiprocessing as mp
 import os
 import sys
@@ -233,6 +234,17 @@ def load(path, compact: bool = True) -> dict:
     return load_dataset(str(path), compact_dataset=compact, add_info=False)
 
 
+def fingerprint(dataset: dict) -> str:
+    """16 hex digits of a SHA-256 over a loaded dataset's observations and actions: two files with
+    the same fingerprint hold the same transitions. The oracles' rollouts differ in floating point
+    between kinds of CPU, so one ``generate`` command can write another split on another machine
+    (data/experiments.md, twenty-fifth session); a resumed run says when its split changed."""
+    h = hashlib.sha256()
+    for key in ("observations", "actions"):
+        h.update(np.ascontiguousarray(dataset[key], dtype=np.float32).tobytes())
+    return h.hexdigest()[:16]
+
+
 def episode_bounds(dataset: dict) -> np.ndarray:
     """``(E, 2)`` start/end (exclusive) row of each episode of a compact dataset."""
     if "valids" in dataset:
@@ -267,7 +279,18 @@ def main(argv=None) -> int:
     g.add_argument("--val-only", action="store_true",
                    help="write only the validation split (what the probes and diagnostics read), the same "
                         "file the full command writes, in a tenth of its time")
+    i = sub.add_parser("info", help="rows, episodes and fingerprint of a dataset file")
+    i.add_argument("path", type=Path)
     args = ap.parse_args(argv)
+    if args.cmd == "info":
+        try:
+            ds = load(args.path)
+        except (FileNotFoundError, ValueError) as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+        print(f"{args.path}: {len(ds['observations'])} rows, {len(episode_bounds(ds))} episodes, "
+              f"fingerprint {fingerprint(ds)}")
+        return 0
 
     out, val = args.out, val_path(args.out)
     for p in ((val,) if args.val_only else (out, val)):
@@ -295,6 +318,7 @@ def main(argv=None) -> int:
     s = summary(train, st)
     print(f"wrote {out}: {s['rows']} rows, {s['episodes']} episodes, oracle success "
           f"{s['oracle_success_rate']:.3f} over {s['oracle_subtasks']} subtasks"
+          + f", fingerprint {fingerprint(load(out))}"
           + (f"; {val}: {len(valid['observations'])} rows" if valid is not None else "")
           + f"; {dt:.0f} s ({(len(train['observations']) + (0 if valid is None else len(valid['observations']))) / dt:.0f} rows/s)")
     return 0

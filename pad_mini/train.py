@@ -140,6 +140,7 @@ class Trainer:
         self.dataset_path = str(dataset_path)
         ds = data_mod.load(dataset_path)
         obs = ds["observations"]
+        self.dataset_fingerprint = data_mod.fingerprint(ds)   # checked on resume: has the split changed?
         if obs.shape[1] != cfg.model.obs_dim:
             raise ValueError(f"{dataset_path}: observations have {obs.shape[1]} dims, preset {cfg.name!r} "
                              f"expects {cfg.model.obs_dim} (cube-single)")
@@ -165,7 +166,8 @@ class Trainer:
                 "scheduler": self.sched.state_dict(), "idm_optimizer": self.idm_opt.state_dict(),
                 "normalizer": self.norm.state_dict(), "step": self.step, "idm_step": self.idm_step,
                 "rng": self.gen.get_state(), "seed": self.seed, "wall_time_s": self.wall,
-                "dataset": self.dataset_path, "num_parameters": self.model.num_parameters(), **self.provenance}
+                "dataset": self.dataset_path, "dataset_fingerprint": self.dataset_fingerprint,
+                "num_parameters": self.model.num_parameters(), **self.provenance}
 
     def save(self) -> None:
         save_atomic(self.state(), self.out)
@@ -209,6 +211,7 @@ class Trainer:
         if self.log_path.exists():
             rows = self._read_log()
             self.log_path.write_text("".join(json.dumps(r) + "\n" for r in rows if self._seen(r)))
+        self._check_dataset(path, ck)
         if extend:
             self._extend(ck["config"]["train"]["steps"])
 
@@ -234,7 +237,8 @@ class Trainer:
             # a replicate of the cycle: same state, another draw of windows (the model's init is untouched)
             self.gen.manual_seed(self.seed_given)
             self.seed = self.seed_given
-        self._log({"phase": "extend", "step": self.step, "from_steps": old_steps, **cycle, "seed": self.seed})
+        self._log({"phase": "extend", "step": self.step, "from_steps": old_steps, **cycle, "seed": self.seed,
+                   "dataset_fingerprint": self.dataset_fingerprint})
 
     def _start_cycle(self) -> dict:
         """A cosine schedule ``cfg.train.lr -> lr_min`` from the current step to ``cfg.train.steps``;
@@ -261,7 +265,19 @@ class Trainer:
         self.idm.load_state_dict(ck["idm"])
         self.norm = Normalizer.from_state_dict(ck["normalizer"])
         self.step, self.idm_step, self.wall = ck["step"], 0, ck["wall_time_s"]
+        self._check_dataset(path, ck)
         return ck
+
+    def _check_dataset(self, path, ck: dict) -> None:
+        """Say so on stderr when a run goes on with other transitions than it trained on: allowed, as
+        another draw of the same recipe, but it will not reproduce a run on the first split (each new
+        cycle's log row names its split). Checkpoints from before fingerprints are not checked."""
+        fp = ck.get("dataset_fingerprint")
+        if fp is not None and fp != self.dataset_fingerprint:
+            print(f"warning: {path} was trained on a dataset with fingerprint {fp}, and {self.dataset_path} "
+                  f"has {self.dataset_fingerprint}: the run goes on with other transitions (the same generate "
+                  "command writes another split on another kind of CPU), so it will not reproduce a run on "
+                  "the first one", file=sys.stderr)
 
     def init_from(self, path) -> None:
         """A new cycle from the weights of ``path`` (any finished run, or a ``checkpoint average``):
@@ -274,7 +290,8 @@ class Trainer:
             raise ValueError(f"{path} is at step {ck['step']}: --steps must be above it (the new cycle's end)")
         self.load_weights(path, ck)
         self._log({"phase": "init_from", "step": self.step, "source": str(path),
-                   "averaged_from": ck.get("averaged_from"), **self._start_cycle(), "seed": self.seed})
+                   "averaged_from": ck.get("averaged_from"), **self._start_cycle(), "seed": self.seed,
+                   "dataset_fingerprint": self.dataset_fingerprint})
 
     def restart_idm(self) -> None:
         """Fine-tune g again at the end of ``run()``; earlier g rows stay in the log, marked as such."""

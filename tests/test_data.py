@@ -67,6 +67,26 @@ def test_cli_writes_train_and_val_atomically_and_never_overwrites(tmp_path, caps
     assert not only.exists() and data.val_path(only).read_bytes() == val.read_bytes()
 
 
+def test_fingerprint_names_the_transitions_and_the_cli_prints_it(tmp_path, capsys):
+    """Same seed, same fingerprint; another seed (another split) or one changed action, another."""
+    fp = {}
+    for name, seed in (("a", 0), ("b", 0), ("c", 1)):
+        out = tmp_path / name / "cube-single-noisy-v0.npz"
+        assert data.main(["generate", "--dataset", "cube-single-noisy-v0", "--episodes", "3", "--rows", "30",
+                          "--seed", str(seed), "--out", str(out)]) == 0
+        wrote = capsys.readouterr().out
+        fp[name] = data.fingerprint(data.load(out))
+        assert f"fingerprint {fp[name]}" in wrote               # generate's line says it...
+        assert data.main(["info", str(out)]) == 0
+        assert f"90 rows, 3 episodes, fingerprint {fp[name]}" in capsys.readouterr().out   # ...and info
+    assert fp["a"] == fp["b"] != fp["c"] and len(fp["a"]) == 16
+    ds = data.load(tmp_path / "a" / "cube-single-noisy-v0.npz")
+    ds["actions"][5, 0] += 1e-3
+    assert data.fingerprint(ds) != fp["a"]
+    assert data.main(["info", str(tmp_path / "none.npz")]) == 2
+    assert "not found" in capsys.readouterr().err
+
+
 def test_bad_files_give_clear_errors(tmp_path):
     with pytest.raises(FileNotFoundError, match="python -m pad_mini.data generate"):
         data.load(tmp_path / "cube-single-play-v0.npz")

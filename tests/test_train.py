@@ -68,6 +68,34 @@ def test_resume_gives_the_same_losses(small_dataset, tmp_path):
         assert torch.equal(x, y)
 
 
+def test_resuming_on_another_split_warns_and_names_the_split(small_dataset, tmp_path, capsys):
+    """A split regenerated on another kind of CPU holds other transitions: the run goes on, says so on
+    stderr, and the new cycle's log row names the split it trained on."""
+    from pad_mini.data import fingerprint, generate, load, save_atomic
+
+    cfg = preset("tiny")
+    cfg = replace(cfg, train=replace(cfg.train, steps=20, log_every=10, idm_final_steps=5))
+    out = tmp_path / "run.pt"
+    train(cfg, small_dataset, out, progress=False)
+    first = fingerprint(load(small_dataset))
+    assert torch.load(out, weights_only=False)["dataset_fingerprint"] == first
+    longer = replace(cfg, train=replace(cfg.train, steps=30))
+    train(longer, small_dataset, out, progress=False, resume=True)          # the same split: silent
+    assert "warning" not in capsys.readouterr().err
+    other = tmp_path / "other" / small_dataset.name
+    other.parent.mkdir()
+    arrays, _ = generate("play", episodes=6, seed=1, rows=400, progress=False)
+    save_atomic(other, arrays)
+    second = fingerprint(load(other))
+    longest = replace(cfg, train=replace(cfg.train, steps=40))
+    tr = train(longest, other, out, progress=False, resume=True)
+    err = capsys.readouterr().err
+    assert f"fingerprint {first}" in err and f"has {second}" in err and tr.step == 40
+    rows = [json.loads(l) for l in out.with_suffix(".log.jsonl").read_text().splitlines()]
+    assert [r["dataset_fingerprint"] for r in rows if r["phase"] == "extend"] == [first, second]
+    assert torch.load(out, weights_only=False)["dataset_fingerprint"] == second
+
+
 def test_existing_checkpoint_is_never_overwritten(tiny_checkpoint, small_dataset, capsys):
     path, _ = tiny_checkpoint
     before = path.read_bytes()
