@@ -5,12 +5,15 @@ the ``data_collection`` env, 1001-row episodes, the same scripted oracles and
 noise, a new target whenever the oracle is done, ``episodes // 10``
 validation episodes in ``<name>-val.npz``, the same keys, shapes and dtypes.
 Unlike OGBench's script it is reproducible: every episode is seeded from
-``(seed, episode index)``, so the arrays do not depend on ``--workers``.
+``(seed, episode index)``, so the arrays do not depend on ``--workers`` (they
+do depend on the kind of CPU: the simulation's floating point differs, so
+compare splits by ``fingerprint``).
 
 CLI::
 
     python -m pad_mini.data generate --dataset cube-single-play-v0 --episodes 1000 \\
         --seed 0 --out data/datasets/cube-single-play-v0.npz --workers 2
+    python -m pad_mini.data info data/datasets/cube-single-play-v0.npz   # rows, episodes, fingerprint
 """
 from __future__ import annotations
 
