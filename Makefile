@@ -28,9 +28,13 @@ tutorial: $(STAMP)
 	done
 
 # Unit and pipeline tests, then every notebook in fast mode (pytest exits 5 when it collects nothing).
+# The notebooks' kernels get one torch thread, as in `tutorial` (TEST_THREADS=2 for two): on a machine
+# whose other core is busy, notebook 05's evaluation with two threads ran past nbmake's 1,200 s limit.
+TEST_THREADS ?= 1
 test: $(STAMP)
 	PAD_MINI_FAST=1 $(PY) -m pytest tests/
-	PAD_MINI_FAST=1 $(PY) -m pytest --nbmake --nbmake-timeout=1200 notebooks/; rc=$$?; [ $$rc -eq 0 ] || [ $$rc -eq 5 ]
+	PAD_MINI_FAST=1 OMP_NUM_THREADS=$(TEST_THREADS) $(PY) -m pytest --nbmake --nbmake-timeout=1200 notebooks/; \
+	  rc=$$?; [ $$rc -eq 0 ] || [ $$rc -eq 5 ]
 
 lab: $(STAMP)
 	$(PY) -m jupyter lab notebooks/

@@ -7,10 +7,16 @@ An episode runs until ``terminated or truncated`` (200 steps, or the goal is
 reached) and succeeds if ``info['success']`` at its last step. The episodes of
 a task run side by side in ``--envs`` environments, planned for in one batched
 call. Rendering a video episode changes nothing that is counted.
+
+A task's outcome is its own (the planner is reseeded per task), so the CLI saves
+each finished task to ``NAME.partial.json`` beside ``--out``: a run that is
+stopped continues where it stopped when the same command is run again, and the
+partial file is removed once ``--out`` is written.
 """
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import subprocess
 import sys
@@ -163,16 +169,55 @@ def protocol_episodes(agent: BatchAgent, env_name: str, task: int, episodes: int
     return run_episodes(agent, env_name, task, start_task(agent, seed, task, episodes), on_step=on_step)[0]
 
 
+def partial_path(out: Path) -> Path:
+    """Where the CLI keeps the finished tasks of a run that writes ``out``."""
+    return Path(out).with_suffix(".partial.json")
+
+
+def run_key(checkpoint, env_name: str, episodes: int, seed: int, n_envs: int, planner_cfg) -> dict:
+    """Everything that decides a task's episodes: a stopped run continues only under the same key."""
+    import torch
+
+    sha = hashlib.sha256(Path(checkpoint).read_bytes()).hexdigest()[:16]  # the weights, not the file name
+    return json.loads(json.dumps(dict(  # json round trip: tuples become lists, as in the saved file
+        checkpoint_sha256=sha, env=env_name, episodes_per_task=episodes, seed=seed, n_envs=n_envs,
+        planner=dict(planner_cfg.__dict__), torch_threads=torch.get_num_threads())))
+
+
+def load_partial(path: Path, key: dict) -> dict:
+    """The finished tasks saved in ``path`` if its run had ``key``; a clear error if it differs."""
+    try:
+        saved = json.loads(Path(path).read_text())
+        saved["key"], saved["per_task"], saved["cost"]
+    except (ValueError, KeyError, TypeError) as e:
+        raise ValueError(f"{path} is not the partial file of a stopped evaluation ({type(e).__name__}: {e}); "
+                         f"move it away or delete it, then rerun") from None
+    if saved["key"] != key:
+        old, new = saved["key"], key
+        diffs = [f"{k}: {old.get(k)!r} there, {new[k]!r} here" for k in new if k != "planner" and old.get(k) != new[k]]
+        diffs += [f"planner {k}: {old['planner'].get(k)!r} there, {v!r} here"
+                  for k, v in new["planner"].items() if old.get("planner", {}).get(k) != v]
+        raise ValueError(f"{path} holds the finished tasks of an evaluation with other settings "
+                         f"({'; '.join(diffs)}). To continue it, rerun its command (`{saved.get('command')}`); "
+                         f"to start over, delete {path} or choose another --out")
+    return saved
+
+
 def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, video_dir=None,
              env_name: str | None = None, n_envs: int = PROTOCOL_BATCH, progress: bool = True, device=None,
-             **planner_overrides) -> dict:
-    """Evaluate a checkpoint on cube-single tasks; return the result dict (also what the CLI writes)."""
+             partial: Path | None = None, command: str | None = None, **planner_overrides) -> dict:
+    """Evaluate a checkpoint on cube-single tasks; return the result dict (also what the CLI writes).
+
+    With ``partial`` (a path), each finished task is saved there, and the tasks already saved there by
+    a stopped run with the same settings are taken from it instead of being run again.
+    """
     import torch
     from tqdm.auto import tqdm
 
     from .checkpoint import load_raw
     from .video import write_mp4
 
+    commit = git_commit()  # the code this run loaded: HEAD when it starts, not when it ends
     ckpt = load_raw(checkpoint)
     if env_name is None:
         env_name = checkpoint_env(ckpt)
@@ -182,10 +227,23 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
     if bad:
         raise ValueError(f"unknown task ids {bad}; cube-single has tasks {list(TASK_IDS)}")
     agent = load_batch_agent(checkpoint, device, seed, **planner_overrides)
-    t_start = time.time()
-    per_task, videos = {}, {}
-    env_steps = 0
+    key = run_key(checkpoint, env_name, episodes, seed, n_envs, agent.planner.cfg)
+    saved = load_partial(partial, key) if partial is not None and Path(partial).exists() else {}
+    kept = dict(per_task=saved.get("per_task", {}), cost=saved.get("cost", {}), videos=saved.get("videos", {}))
+    done = {k: v for k, v in kept["per_task"].items() if int(k) in tasks}
+    cost = {k: v for k, v in kept["cost"].items() if k in done}  # per task: calls, plan s, wall s, commit
+    videos = {k: v for k, v in kept["videos"].items() if k in done}
+    commits = {c["git_commit"] for c in cost.values()} - {commit}
+    if done:
+        print(f"continuing {partial}: tasks {', '.join(done)} taken from it"
+              + (f" (run at commit {', '.join(sorted(commits))}, this one at {commit})" if commits else ""),
+              file=sys.stderr)
+    per_task = {}
     for task in tasks:
+        if str(task) in done:
+            per_task[str(task)] = done[str(task)]
+            continue
+        t_task, calls, plan_s = time.time(), agent.plan_calls, agent.plan_time_s
         seeds = start_task(agent, seed, task, episodes)
         recs, bar = [], tqdm(total=episodes, desc=f"task {task} {TASK_NAMES[task]}", disable=not progress)
         for start in range(0, episodes, n_envs):
@@ -193,9 +251,8 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
             r, frames = run_episodes(agent, env_name, task, seeds[start:start + n_envs], film, progress_bar=bar)
             recs += r
             if film:
-                videos[task] = str(write_mp4(Path(video_dir) / f"task{task}.mp4", frames))
+                videos[str(task)] = str(write_mp4(Path(video_dir) / f"task{task}.mp4", frames))
         bar.close()
-        env_steps += sum(r["length"] for r in recs)
         lengths = [r["length"] for r in recs if r["success"]]
         per_task[str(task)] = dict(
             name=TASK_NAMES[task], success_rate=float(np.mean([r["success"] for r in recs])),
@@ -203,18 +260,29 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
             lengths_success=lengths, lift_rate=float(np.mean([r["max_lift"] > 0.2 for r in recs])),
             mean_displacement=float(np.mean([r["displacement"] for r in recs])),
             contact_rate=float(np.mean([r["contact_steps"] > 0 for r in recs])), episodes=recs)
-    wall = time.time() - t_start
+        cost[str(task)] = dict(plan_calls=agent.plan_calls - calls, plan_time_s=agent.plan_time_s - plan_s,
+                               wall_time_s=time.time() - t_task, git_commit=commit)
+        if partial is not None:  # atomic, as the result: a run killed mid-write keeps its finished tasks
+            tmp = Path(partial).with_name(Path(partial).name + ".tmp")
+            tmp.write_text(json.dumps(dict(key=key, command=command,  # saved tasks outside ``tasks`` kept
+                                           **{k: {**kept[k], **new} for k, new in
+                                              dict(per_task=per_task, cost=cost, videos=videos).items()})))
+            tmp.replace(partial)
+    wall = sum(c["wall_time_s"] for c in cost.values())
+    plan_calls, plan_s = sum(c["plan_calls"] for c in cost.values()), sum(c["plan_time_s"] for c in cost.values())
+    env_steps = sum(r["length"] for t in per_task.values() for r in t["episodes"])
     all_len = [l for t in per_task.values() for l in t["lengths_success"]]
     cfg = agent.planner.cfg
     return dict(
         checkpoint=str(checkpoint), env=env_name, episodes_per_task=episodes, tasks=list(tasks), seed=seed,
         overall_success=float(np.mean([t["success_rate"] for t in per_task.values()])),
         mean_length_success=float(np.mean(all_len)) if all_len else None,
-        per_task=per_task, planner=dict(cfg.__dict__), plan_calls=agent.plan_calls,
-        plan_call_ms=1000 * agent.plan_time_s / max(agent.plan_calls, 1),
+        per_task=per_task, planner=dict(cfg.__dict__), plan_calls=plan_calls,
+        plan_call_ms=1000 * plan_s / max(plan_calls, 1),
         wall_time_s=wall, env_steps=env_steps, env_steps_per_s=env_steps / wall, n_envs=n_envs,
         train_step=ckpt.get("step"), train_wall_time_s=ckpt.get("wall_time_s"), config=ckpt["config"],
-        git_commit=git_commit(), torch_threads=torch.get_num_threads(), videos=videos)
+        git_commit=commit, torch_threads=torch.get_num_threads(), videos=videos,
+        resumed_tasks=[int(k) for k in done], checkpoint_sha256=key["checkpoint_sha256"])
 
 
 def main(argv=None) -> int:
@@ -243,19 +311,24 @@ def main(argv=None) -> int:
 
     if args.threads:
         torch.set_num_threads(args.threads)
+    command = "python -m pad_mini.evaluate " + " ".join(argv if argv is not None else sys.argv[1:])
+    args.out.parent.mkdir(parents=True, exist_ok=True)
     try:
         res = evaluate(args.checkpoint, args.episodes, args.tasks, args.seed, args.video_dir, args.env,
-                       args.envs, num_candidates=args.num_candidates, top_k=args.top_k,
+                       args.envs, partial=partial_path(args.out), command=command,
+                       num_candidates=args.num_candidates, top_k=args.top_k,
                        refine_steps=args.refine_steps, replan_every=args.replan_every,
                        act_steps=args.act_steps, warm_start=args.warm_start, lambda_scale=args.lambda_scale)
     except (FileNotFoundError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    res["command"] = "python -m pad_mini.evaluate " + " ".join(argv if argv is not None else sys.argv[1:])
-    args.out.parent.mkdir(parents=True, exist_ok=True)
+    res["command"] = command
     tmp = args.out.with_name(args.out.name + ".tmp")
     tmp.write_text(json.dumps(res, indent=1))
     tmp.replace(args.out)  # atomic: a killed run never leaves a truncated result
+    part = partial_path(args.out)
+    if part.exists() and set(json.loads(part.read_text())["per_task"]) <= set(res["per_task"]):
+        part.unlink()  # all its tasks are in the result now
     rates = " ".join(f"t{k}={v['success_rate']:.2f}" for k, v in res["per_task"].items())
     print(f"overall success {res['overall_success']:.3f} ({rates}); plan call {res['plan_call_ms']:.0f} ms; "
           f"{res['wall_time_s'] / 60:.1f} min; wrote {args.out}")

@@ -186,6 +186,67 @@ def test_evaluate_rejects_bad_input(tiny_checkpoint, tmp_path):
     assert evaluate_main(["--checkpoint", str(tmp_path / "none.pt"), "--out", str(tmp_path / "r.json")]) == 2
 
 
+def test_a_stopped_evaluation_continues_where_it_stopped(tiny_checkpoint, tmp_path, monkeypatch, capsys):
+    import pad_mini.evaluate as ev
+
+    args = ["--checkpoint", str(tiny_checkpoint[0]), "--episodes", "1", "--tasks", "1", "2",
+            "--num-candidates", "8", "--replan-every", "8", "--threads", "1"]
+    assert evaluate_main(args + ["--out", str(tmp_path / "whole.json")]) == 0
+    whole = json.loads((tmp_path / "whole.json").read_text())
+    assert whole["resumed_tasks"] == [] and not (tmp_path / "whole.partial.json").exists()
+
+    ran, real = [], ev.run_episodes
+
+    def stop_at_task_2(agent, env_name, task, *a, **kw):
+        ran.append(task)
+        if task == 2 and len(ran) == 2:
+            raise KeyboardInterrupt  # the run is killed during its second task
+        return real(agent, env_name, task, *a, **kw)
+
+    monkeypatch.setattr(ev, "run_episodes", stop_at_task_2)
+    out = tmp_path / "res.json"
+    with pytest.raises(KeyboardInterrupt):
+        evaluate_main(args + ["--out", str(out)])
+    assert not out.exists() and list(json.loads(ev.partial_path(out).read_text())["per_task"]) == ["1"]
+
+    heads = iter(["at-start"])  # HEAD moves on during the run: the result names the code it loaded
+    monkeypatch.setattr(ev, "git_commit", lambda: next(heads, "later"))
+    assert evaluate_main(args + ["--out", str(out)]) == 0  # the same command again: only task 2 runs
+    assert ran == [1, 2, 2]
+    err = capsys.readouterr().err  # task 1 ran at the real HEAD, so the message names both commits
+    assert "tasks 1 taken from" in err and "this one at at-start" in err
+    res = json.loads(out.read_text())
+    assert res["git_commit"] == "at-start" and res["resumed_tasks"] == [1]
+    assert res["per_task"] == whole["per_task"]
+    assert res["plan_calls"] == whole["plan_calls"] and res["env_steps"] == whole["env_steps"]
+    assert not ev.partial_path(out).exists()  # its tasks are all in the result
+
+
+def test_a_stopped_evaluation_refuses_other_settings_and_keeps_its_tasks(tiny_checkpoint, tmp_path):
+    import pad_mini.evaluate as ev
+
+    out = tmp_path / "res.json"
+    args = ["--checkpoint", str(tiny_checkpoint[0]), "--episodes", "1", "--num-candidates", "8",
+            "--replan-every", "8", "--threads", "1", "--out", str(out)]
+    assert evaluate_main(args + ["--tasks", "3"]) == 0
+    ev.partial_path(out).write_text(json.dumps(dict(json.loads(out.read_text()), key={})))
+    with pytest.raises(ValueError, match="not the partial file"):  # a result where a partial belongs
+        evaluate(tiny_checkpoint[0], episodes=1, tasks=[3], partial=ev.partial_path(out))
+    # a partial of task 3 (seed 0), continued by a run of task 1 only: task 3 is kept, not lost
+    agent = load_batch_agent(tiny_checkpoint[0], num_candidates=8, replan_every=8)
+    key = ev.run_key(tiny_checkpoint[0], "cube-single-play-v0", 1, 0, ev.PROTOCOL_BATCH, agent.planner.cfg)
+    res = json.loads(out.read_text())
+    cost = dict(plan_calls=1, plan_time_s=0.1, wall_time_s=1.0, git_commit="abc")
+    ev.partial_path(out).write_text(json.dumps(dict(key=key, command="c", per_task=res["per_task"],
+                                                    cost={"3": cost}, videos={})))
+    with pytest.raises(ValueError, match=r"seed: 0 there, 1 here.*rerun its command \(`c`\)"):
+        evaluate(tiny_checkpoint[0], episodes=1, tasks=[1], seed=1, partial=ev.partial_path(out),
+                 num_candidates=8, replan_every=8)
+    assert evaluate_main(args + ["--tasks", "1"]) == 0
+    assert list(json.loads(out.read_text())["per_task"]) == ["1"]
+    assert sorted(json.loads(ev.partial_path(out).read_text())["per_task"]) == ["1", "3"]
+
+
 def test_set_plan_settings_changes_only_the_plan(tiny_checkpoint, tmp_path):
     from pad_mini.checkpoint import load_raw, main as checkpoint_main, set_plan_settings
 
