@@ -11,12 +11,14 @@ import json
 
 
 def rows(path, start):
-    """``{(phase, step): row}`` of the logged updates at or after ``start``."""
+    """``{(phase, step): row}`` of the logged updates at or after ``start``; g's steps after a cycle
+    count from 1 again, so an ``idm`` row is keyed by the PaD step it follows, as "AFTER+step"."""
     out = {}
     for line in open(path):
         r = json.loads(line)
-        if r.get("phase") in ("pad", "idm") and r.get("step", -1) >= start:
-            out[(r["phase"], r["step"])] = r
+        at = r.get("after_step", r.get("step", -1))  # the PaD step the row belongs to
+        if r.get("phase") in ("pad", "idm") and at >= start:
+            out[(r["phase"], f"{r['after_step']}+{r['step']}" if "after_step" in r else r["step"])] = r
     return out
 
 
@@ -27,7 +29,7 @@ def main():
     ap.add_argument("--from", dest="start", type=int, default=0, help="first step to compare")
     args = ap.parse_args()
     a, b = rows(args.committed, args.start), rows(args.regenerated, args.start)
-    both = sorted(set(a) & set(b), key=lambda k: (k[0] != "pad", k[1]))
+    both = sorted(set(a) & set(b), key=lambda k: (k[0] != "pad", str(k[1]).zfill(12)))
     if not both:
         raise SystemExit(f"no logged step at or after {args.start} is in both files")
     print(f"{len(both)} logged steps in both ({len(a)} committed, {len(b)} regenerated), "
