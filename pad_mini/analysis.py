@@ -1063,6 +1063,8 @@ def _is_eval_name(name: str) -> bool:
 def results_inventory_md() -> str:
     """Every evaluation result present (with its command), every expected one missing, other files."""
     present = sorted(RESULTS_DIR.glob("*.json")) if RESULTS_DIR.exists() else []
+    stopped = [p.name for p in present if p.name.endswith(".partial.json")]  # evaluate.partial_path: not results
+    present = [p for p in present if p.name not in stopped]
     names = [p.stem for p in present if _is_eval_name(p.stem)]
     others = [p.name for p in present if not _is_eval_name(p.stem)]
     expected = [main_name(k) for k in KINDS]
@@ -1079,6 +1081,9 @@ def results_inventory_md() -> str:
                                                        f"ablation_K{main['planner']['top_k']}_{kind}")]
     if missing:
         lines += ["", f"Not measured yet ({len(missing)}):", ""] + [provenance_md(n) for n in missing]
+    if stopped:
+        lines += ["", "Stopped evaluations (their finished tasks only; rerunning the same command continues "
+                  "them): " + ", ".join(f"`{o}`" for o in stopped)]
     if others:
         lines += ["", "Other files there (not read by the tables): " + ", ".join(f"`{o}`" for o in others)]
     return "\n".join(lines)

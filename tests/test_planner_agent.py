@@ -208,6 +208,10 @@ def test_a_stopped_evaluation_continues_where_it_stopped(tiny_checkpoint, tmp_pa
     with pytest.raises(KeyboardInterrupt):
         evaluate_main(args + ["--out", str(out)])
     assert not out.exists() and list(json.loads(ev.partial_path(out).read_text())["per_task"]) == ["1"]
+    from pad_mini import analysis as an  # notebook 06's inventory names it as a stopped run, not a result
+    monkeypatch.setattr(an, "RESULTS_DIR", tmp_path)
+    inventory = an.results_inventory_md()
+    assert "Stopped evaluations" in inventory and "`res.partial.json`" in inventory
 
     heads = iter(["at-start"])  # HEAD moves on during the run: the result names the code it loaded
     monkeypatch.setattr(ev, "git_commit", lambda: next(heads, "later"))
