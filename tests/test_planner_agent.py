@@ -209,9 +209,13 @@ def test_a_stopped_evaluation_continues_where_it_stopped(tiny_checkpoint, tmp_pa
         evaluate_main(args + ["--out", str(out)])
     assert not out.exists() and list(json.loads(ev.partial_path(out).read_text())["per_task"]) == ["1"]
     from pad_mini import analysis as an  # notebook 06's inventory names it as a stopped run, not a result
+    stopped = tmp_path / "pad_cpu_cube-single-noisy-x.partial.json"  # named like a run's, as committed ones are
+    stopped.write_bytes(ev.partial_path(out).read_bytes())
     monkeypatch.setattr(an, "RESULTS_DIR", tmp_path)
     inventory = an.results_inventory_md()
-    assert "Stopped evaluations" in inventory and "`res.partial.json`" in inventory
+    assert inventory.startswith("**0 evaluation result(s)")
+    assert f"`{stopped.name}`" in inventory.split("Stopped evaluations")[1]
+    stopped.unlink()
 
     heads = iter(["at-start"])  # HEAD moves on during the run: the result names the code it loaded
     monkeypatch.setattr(ev, "git_commit", lambda: next(heads, "later"))
