@@ -138,9 +138,9 @@ def _cpu() -> PaDConfig:
     another draw of windows) and 29 % (40K); 4K more updates at 1e-4 -> 1e-5 with the first future
     latent weighted 24x in the loss (``first_weight``, E15; the one transition executed, and on noisy
     data the one the plain loss never learned) reached 43 % (44K, E15; the same updates with
-    weight 1: 26 %, E17), and at 2e-4 -> 2e-5 instead 55 % (44K, E20); the shipped noisy file is
-    the weight average of E20 and two sibling branches (S1, ``python -m pad_mini.checkpoint average``:
-    69 % at T=8; E20 alone 63 %, E20s alone 68 %); the
+    weight 1: 26 %, E17), and at 2e-4 -> 2e-5 instead 55 % (44K, E20); the weight average of E20
+    and two sibling branches (S1, ``python -m pad_mini.checkpoint average``: 69 % at T=8; E20 alone
+    63 %, E20s alone 68 %) was the noisy file until the ``cpu-wide`` preset (below) replaced it; the
     shipped files plan with T=8 refinement steps, stored in their plan config by ``python -m
     pad_mini.checkpoint set-plan`` (noisy T=2 / 4 / 8: 55 / 58 / 63 %, E20-T4, E20-T8; play
     (E8r) 75 / 70 / 78 %, and 71 against 78 % at T=2 / 8 on eval seed 1; T=12 and 16 were worse on the
@@ -170,7 +170,7 @@ def _cpu() -> PaDConfig:
       last 4K updates through ``--first-weight 24``, E15/E20/E30; not tried from scratch),
       ``goal_weight`` (each window's goal latent weighted in the loss, ``--goal-weight``; on the
       wide line's 52K stage G1 / G2: 77 / 76 % on eval seed 0 against 63 / 71 % without it, 69 / 81 %
-      on eval seed 1; in no shipped file yet) and
+      on eval seed 1; 12x in the shipped noisy file's last 4K updates, G2) and
       ``warm_start`` (candidates started from the previous plan; W1/W2: 69 -> 25 % on noisy,
       78 -> 60 % on play, so every candidate starts from noise as in Alg. 2).
     - planning: B=64 candidates (measured: a call costs ~2 ms per candidate on one core, so the
@@ -195,7 +195,8 @@ def _cpu_wide() -> PaDConfig:
     preset's 0.52M and the paper's 6.5M), and E's conv strides (2, 1), which pay for half of the
     extra cost (``tests/benchmarks/train_throughput.py --variants``: 1.4x the cpu preset's step,
     2.7x the cpu preset with strides (2, 1)). Everything else, and the recipe, as the cpu preset.
-    Not shipped; a multi-session run."""
+    The shipped noisy file's preset since the twenty-second session (E35, then G2: 52K updates,
+    637 min on one core, over several sessions; data/README.md names each stage's command)."""
     cpu = _cpu()
     return replace(cpu, name="cpu-wide",
                    model=replace(cpu.model, latent_dim=64, width=256, conv_channels=(128, 256),
