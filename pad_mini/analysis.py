@@ -285,13 +285,13 @@ def future_states(states: States, t: int, stride: int, horizon: int, episode: in
 
 def lambda_to_steps(lam, cfg) -> np.ndarray:
     """lambda -> environment steps from the current state to the goal state in training (Sec. 4.3):
-    G = P_max + lambda (H - P_max) latents, s env steps each."""
-    return cfg.stride * (cfg.max_past + np.asarray(lam) * (cfg.horizon - cfg.max_past))
+    G = G_lo + lambda (H - G_lo) latents (G_lo = P_max in the paper), s env steps each."""
+    return cfg.stride * (cfg.goal_lo + np.asarray(lam) * (cfg.horizon - cfg.goal_lo))
 
 
 def steps_to_lambda(steps, cfg) -> np.ndarray:
     """The inverse of ``lambda_to_steps`` (unclipped: < 0 or > 1 means outside the trained range)."""
-    return (np.asarray(steps) / cfg.stride - cfg.max_past) / (cfg.horizon - cfg.max_past)
+    return (np.asarray(steps) / cfg.stride - cfg.goal_lo) / (cfg.horizon - cfg.goal_lo)
 
 
 def find_moving_segment(states: States, span: int, stride: int, max_past: int, settle: int = 4) -> dict:

@@ -34,9 +34,15 @@ class ModelConfig:
     projector_hidden: int = 512       # p: 2-layer MLP, 128*512*2 ~ 130K params (Sec. 4.2)
     use_projector: bool = True        # Table 4 / Fig. 2 ablation switch
     goal_dims: str = "full"           # 'full': s_g is the 28-d state (paper); 'cube': only dims 19:28
+    goal_min: int | None = None       # G's lower end, latents ahead (Sec. 4.3: G in [P_max, H]); None: P_max
     idm_hidden: int = 512             # g: MLP with two hidden layers (Sec. 4.5)
     idm_gap: int = 1                  # g(z_t, z_{t+gap}) -> the s actions after z_t; 1: consecutive latents (Sec. 4.5)
     eta_init: float = 2.5             # learnable step size, init 2.5 (App. B)
+
+    @property
+    def goal_lo(self) -> int:
+        """The nearest goal a training window names, in latents ahead: ``goal_min``, else P_max (paper)."""
+        return self.max_past if self.goal_min is None else self.goal_min
 
     @property
     def window(self) -> int:

@@ -5,11 +5,12 @@ A training window at current index t (inside one episode, never across its end):
     past   : states t-(P_max-1)s, ..., t-s, t        (P_max latents; the first P_max-P are
                                                       copies of the earliest of the P real ones)
     future : states t+s, t+2s, ..., t+Hs              (H latents)
-    goal   : state t+G*s with G = round(P_max + lambda (H - P_max)), lambda ~ U(0, 1)
+    goal   : state t+G*s with G = round(G_lo + lambda (H - G_lo)), lambda ~ U(0, 1), G_lo = P_max
 
 Our reading of the paper's "future index G in [P_max, H]": G counts future
 latents from the first planned one (G = 1 is state t+s), so lambda = 1 puts the
 goal on the last planned latent and lambda = 0 P_max latents ahead.
+``ModelConfig.goal_min`` lowers G_lo (a deviation; 1: a goal may lie one latent ahead).
 """
 from __future__ import annotations
 
@@ -37,9 +38,9 @@ def past_lengths(n: int, max_past: int, gen: torch.Generator) -> torch.Tensor:
     return (1 + torch.round(r * (max_past - 1))).long()
 
 
-def goal_index(lam: torch.Tensor, max_past: int, horizon: int) -> torch.Tensor:
-    """lambda in [0, 1] mapped linearly to G in [P_max, H] (future latents ahead)."""
-    return torch.round(max_past + lam * (horizon - max_past)).long()
+def goal_index(lam: torch.Tensor, lo: int, horizon: int) -> torch.Tensor:
+    """lambda in [0, 1] mapped linearly to G in [lo, H] (future latents ahead; lo = P_max in the paper)."""
+    return torch.round(lo + lam * (horizon - lo)).long()
 
 
 def mix_noise(z_clean: torch.Tensor, beta: torch.Tensor, eps: torch.Tensor) -> torch.Tensor:
@@ -104,7 +105,7 @@ class WindowSampler:
         past_idx = t[:, None] - back * s                                               # (B, P_max)
         fut_idx = t[:, None] + torch.arange(1, H + 1)[None, :] * s                     # (B, H)
         lam = torch.rand(batch, generator=gen)                                         # (B,)
-        G = goal_index(lam, P_max, H)                                                  # (B,) in [P_max, H]
+        G = goal_index(lam, cfg.goal_lo, H)                                            # (B,) in [G_lo, H]
         goal_idx = t + G * s                                                           # (B,)
         act_idx = t[:, None, None] + (torch.arange(H)[:, None] * s + torch.arange(s)[None, :])[None]  # (B, H, s)
         return Windows(past=self.obs[past_idx], future=self.obs[fut_idx], goal=self.obs[goal_idx],

@@ -70,7 +70,7 @@ def pad_loss(model: PaD, norm: Normalizer, w: Windows, gen: torch.Generator, ste
     z0, _ = corrupt(z_clean, gen)                                       # Alg. 1 lines 4-6
     ref = refine(model, z0, z_past, goal, lam, steps, create_graph=True)  # Alg. 1 lines 8-14
     mc = model.cfg                                                      # ModelConfig
-    goal_pos = (goal_index(lam, mc.max_past, mc.horizon) - 1).clamp(0, mc.horizon - 1)  # (B,) G - 1, Sec. 4.3
+    goal_pos = (goal_index(lam, mc.goal_lo, mc.horizon) - 1).clamp(0, mc.horizon - 1)   # (B,) G - 1, Sec. 4.3
     step_losses = [latent_loss(z, z_clean, first_weight, goal_weight, goal_pos)
                    for z in ref.latents[1:]]                            # Alg. 1 line 12
     loss = torch.stack(step_losses).sum()
@@ -183,10 +183,15 @@ class Trainer:
             raise ValueError(f"{path} is a weights-only copy of {ck['stripped_from']['path']} (`checkpoint "
                              "strip`): it plans but has no optimizer state to resume; resume its source "
                              "instead (or start a new run from it with --init-from)")
-        if PaDConfig.from_dict(ck["config"]).model != self.cfg.model:  # fields added since: their defaults
+        extend = self.cfg.train.steps > ck["config"]["train"]["steps"] and ck["step"] >= ck["config"]["train"]["steps"]
+        ck_model = PaDConfig.from_dict(ck["config"]).model                 # fields added since: their defaults
+        if replace(ck_model, goal_min=self.cfg.model.goal_min) != self.cfg.model:
             raise ValueError(f"{path} was trained with preset {ck['config']['name']!r} and another model "
                              f"config; resume it with that preset, or write to a new --out")
-        extend = self.cfg.train.steps > ck["config"]["train"]["steps"] and ck["step"] >= ck["config"]["train"]["steps"]
+        if ck_model.goal_min != self.cfg.model.goal_min and not extend:   # what lambda means: fixed within a cycle
+            raise ValueError(f"{path} is mid-cycle with --goal-min {ck_model.goal_lo}: resume it with that "
+                             f"value; another value can start only a new cycle (--steps above "
+                             f"{ck['config']['train']['steps']})")
         if self.seed_given is not None and self.seed_given != ck["seed"] and not extend:  # before any write
             raise ValueError(f"{path} was trained with seed {ck['seed']}: resume it without --seed (or with "
                              f"--seed {ck['seed']}); a new seed can start only a new cycle (--steps above "
@@ -249,7 +254,7 @@ class Trainer:
         self.sched = torch.optim.lr_scheduler.CosineAnnealingLR(self.opt, T_max=tc.steps - self.step,
                                                                 eta_min=tc.lr_min)
         return {"to_steps": tc.steps, "lr": tc.lr, "lr_min": tc.lr_min, "first_weight": tc.first_weight,
-                "goal_weight": tc.goal_weight, "refine_steps": tc.refine_steps}
+                "goal_weight": tc.goal_weight, "refine_steps": tc.refine_steps, "goal_lo": self.cfg.model.goal_lo}
 
     def load_weights(self, path, ck: dict | None = None) -> dict:
         """f, E, p, eta, g, the normalizer, the step and the training time of ``path`` (any finished run,
@@ -484,6 +489,10 @@ def main(argv=None) -> int:
                     help="T refinement steps in the loss (Alg. 1); the stored plan setting follows it, as "
                          "the paper plans with the training T (default: the preset's)")
     ap.add_argument("--goal-dims", choices=["full", "cube"], default=None)
+    ap.add_argument("--goal-min", type=int, default=None,
+                    help="the nearest goal a training window names, in latents ahead (Sec. 4.3: G in "
+                         "[P_max, H]; default P_max, the paper); 1 lets the goal lie one latent ahead. "
+                         "It changes what lambda means: give it on every --resume of the cycle")
     ap.add_argument("--no-projector", action="store_true", help="the projector ablation (Table 4)")
     ap.add_argument("--conv-strides", type=int, nargs=2, default=None, metavar=("S1", "S2"),
                     help="temporal strides of E's two conv layers (paper (2, 2); cpu preset (1, 1)); "
@@ -519,6 +528,8 @@ def main(argv=None) -> int:
     m_over = {}
     if args.goal_dims:
         m_over["goal_dims"] = args.goal_dims
+    if args.goal_min is not None:
+        m_over["goal_min"] = args.goal_min
     if args.no_projector:
         m_over["use_projector"] = False
     if args.conv_strides:
@@ -527,6 +538,10 @@ def main(argv=None) -> int:
             return 2
         m_over["conv_strides"] = tuple(args.conv_strides)
     cfg = replace(cfg, train=replace(cfg.train, **tr_over), model=replace(cfg.model, **m_over))
+    if args.goal_min is not None and not 1 <= args.goal_min <= cfg.model.horizon:
+        print(f"error: --goal-min {args.goal_min} must be in [1, H={cfg.model.horizon}] (latents ahead; "
+              f"the paper's is P_max={cfg.model.max_past})", file=sys.stderr)
+        return 2
     if args.refine_steps is not None:
         if args.refine_steps < 1:
             print(f"error: --refine-steps {args.refine_steps} must be at least 1 (the paper's T is 2)", file=sys.stderr)

@@ -420,7 +420,7 @@ def test_goal_weight_weighs_each_windows_goal_latent(small_dataset, capsys):
     ds = data_mod.load(small_dataset)
     sampler = WindowSampler(ds["observations"], ds["actions"], data_mod.episode_bounds(ds), cfg.model)
     w = sampler.sample(64, torch.Generator().manual_seed(0))
-    pos = goal_index(w.lam, cfg.model.max_past, cfg.model.horizon) - 1       # (B,) as pad_loss computes it
+    pos = goal_index(w.lam, cfg.model.goal_lo, cfg.model.horizon) - 1        # (B,) as pad_loss computes it
     assert torch.equal(w.future[torch.arange(64), pos], w.goal)
     assert main(["--dataset", "x.npz", "--out", "y.pt", "--goal-weight", "-1"]) == 2
     assert "--goal-weight -1 must be positive" in capsys.readouterr().err
@@ -465,6 +465,42 @@ def test_a_new_cycle_can_train_with_more_refinement_steps(small_dataset, tmp_pat
     capsys.readouterr()
     assert main(["--dataset", "x.npz", "--out", "y.pt", "--refine-steps", "0"]) == 2
     assert "--refine-steps 0 must be at least 1" in capsys.readouterr().err
+
+
+def test_a_new_cycle_can_name_nearer_goals(small_dataset, tmp_path, capsys):
+    """--goal-min 1 (a deviation): windows name goals from one latent ahead (G in [P_max, H] in the
+    paper, Sec. 4.3), and lambda's steps follow; it can start only a new cycle (a run mid-cycle keeps
+    its own, refused before anything is written), and a value outside [1, H] is an error."""
+    from pad_mini import analysis as an
+    from pad_mini import data as data_mod
+    from pad_mini.relabel import WindowSampler, goal_index
+
+    cfg = preset("tiny")                                                       # P_max 2, H 8, stride 2
+    near = replace(cfg.model, goal_min=1)
+    ds = data_mod.load(small_dataset)
+    sampler = WindowSampler(ds["observations"], ds["actions"], data_mod.episode_bounds(ds), near)
+    w = sampler.sample(2000, torch.Generator().manual_seed(0))
+    G = goal_index(w.lam, near.goal_lo, near.horizon)                          # (B,)
+    assert G.min() == 1 and G.max() == near.horizon and (G < cfg.model.max_past).any()
+    assert torch.equal(w.future[torch.arange(2000), G - 1], w.goal)            # the goal state is G latents ahead
+    assert an.lambda_to_steps(0.0, near) == near.stride and an.lambda_to_steps(0.0, cfg.model) == 2 * cfg.model.stride
+    cfg = replace(cfg, train=replace(cfg.train, steps=20, log_every=10, idm_final_steps=0))
+    out = tmp_path / "run.pt"
+    train(cfg, small_dataset, out, progress=False)
+    part = tmp_path / "part.pt"
+    train(cfg, small_dataset, part, progress=False, stop_at=10)
+    before, log_before = part.read_bytes(), part.with_suffix(".log.jsonl").read_bytes()
+    with pytest.raises(ValueError, match="mid-cycle with --goal-min 2"):
+        train(replace(cfg, model=near), small_dataset, part, progress=False, resume=True)
+    assert part.read_bytes() == before and part.with_suffix(".log.jsonl").read_bytes() == log_before
+    assert main(["--dataset", str(small_dataset), "--preset", "tiny", "--steps", "40", "--resume",
+                 "--goal-min", "1", "--out", str(out)]) == 0
+    ck = torch.load(out, weights_only=False)
+    assert ck["config"]["model"]["goal_min"] == 1 and ck["step"] == 40
+    assert [r["goal_lo"] for r in _log(out) if r["phase"] == "extend"] == [1]
+    capsys.readouterr()
+    assert main(["--dataset", "x.npz", "--preset", "tiny", "--out", "y.pt", "--goal-min", "0"]) == 2
+    assert "--goal-min 0 must be in [1, H=8]" in capsys.readouterr().err
 
 
 def test_a_new_run_starts_from_an_average_of_siblings(small_dataset, tmp_path, capsys):
