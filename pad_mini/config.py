@@ -176,7 +176,9 @@ def _cpu() -> PaDConfig:
       last 4K updates through ``--first-weight 24``, E15/E20/E30; not tried from scratch),
       ``goal_weight`` (each window's goal latent weighted in the loss, ``--goal-weight``; on the
       wide line's 52K stage G1 / G2: 77 / 76 % on eval seed 0 against 63 / 71 % without it, 69 / 81 %
-      on eval seed 1; 12x in the shipped noisy file's last 4K updates, G2) and
+      on eval seed 1; 12x in the shipped noisy file's last 4K updates, G2),
+      ``goal_min`` (the nearest goal a training window names, ``--goal-min``; the paper's P_max = 4
+      here; 1 in G2's last stage, G7: 91 against G2's 86 % on eval seed 2; a lead being confirmed) and
       ``warm_start`` (candidates started from the previous plan; W1/W2: 69 -> 25 % on noisy,
       78 -> 60 % on play, so every candidate starts from noise as in Alg. 2).
     - planning: B=64 candidates (measured: a call costs ~2 ms per candidate on one core, so the
