@@ -188,7 +188,7 @@ class Trainer:
         if replace(ck_model, goal_min=self.cfg.model.goal_min) != self.cfg.model:
             raise ValueError(f"{path} was trained with preset {ck['config']['name']!r} and another model "
                              f"config; resume it with that preset, or write to a new --out")
-        if ck_model.goal_min != self.cfg.model.goal_min and not extend:   # what lambda means: fixed within a cycle
+        if ck_model.goal_lo != self.cfg.model.goal_lo and not extend:     # what lambda means: fixed within a cycle
             raise ValueError(f"{path} is mid-cycle with --goal-min {ck_model.goal_lo}: resume it with that "
                              f"value; another value can start only a new cycle (--steps above "
                              f"{ck['config']['train']['steps']})")
@@ -260,7 +260,8 @@ class Trainer:
         """f, E, p, eta, g, the normalizer, the step and the training time of ``path`` (any finished run,
         or a ``checkpoint average``); the optimizers stay as they are. Returns the raw checkpoint."""
         ck = ck if ck is not None else load_raw(path, map_location=self.device)
-        if PaDConfig.from_dict(ck["config"]).model != self.cfg.model:
+        ck_model = PaDConfig.from_dict(ck["config"]).model        # a new cycle: it may name nearer goals
+        if replace(ck_model, goal_min=self.cfg.model.goal_min) != self.cfg.model:
             raise ValueError(f"{path} has another model config than preset {self.cfg.name!r}: "
                              "start from a checkpoint of that preset")
         if Path(str(ck.get("dataset", ""))).name != Path(self.dataset_path).name:

@@ -469,8 +469,9 @@ def test_a_new_cycle_can_train_with_more_refinement_steps(small_dataset, tmp_pat
 
 def test_a_new_cycle_can_name_nearer_goals(small_dataset, tmp_path, capsys):
     """--goal-min 1 (a deviation): windows name goals from one latent ahead (G in [P_max, H] in the
-    paper, Sec. 4.3), and lambda's steps follow; it can start only a new cycle (a run mid-cycle keeps
-    its own, refused before anything is written), and a value outside [1, H] is an error."""
+    paper, Sec. 4.3), and lambda's steps follow; it can start only a new cycle, extended or
+    --init-from (a run mid-cycle keeps its own, refused before anything is written; P_max spelled
+    out is the same range), and a value outside [1, H] is an error."""
     from pad_mini import analysis as an
     from pad_mini import data as data_mod
     from pad_mini.relabel import WindowSampler, goal_index
@@ -493,6 +494,10 @@ def test_a_new_cycle_can_name_nearer_goals(small_dataset, tmp_path, capsys):
     with pytest.raises(ValueError, match="mid-cycle with --goal-min 2"):
         train(replace(cfg, model=near), small_dataset, part, progress=False, resume=True)
     assert part.read_bytes() == before and part.with_suffix(".log.jsonl").read_bytes() == log_before
+    same = replace(cfg, model=replace(cfg.model, goal_min=cfg.model.max_past))  # the paper's range, spelled out
+    assert train(same, small_dataset, part, progress=False, resume=True).step == 20
+    assert main(["--dataset", str(small_dataset), "--preset", "tiny", "--steps", "30", "--init-from", str(part),
+                 "--goal-min", "1", "--out", str(tmp_path / "near.pt")]) == 0      # a new run from its weights
     assert main(["--dataset", str(small_dataset), "--preset", "tiny", "--steps", "40", "--resume",
                  "--goal-min", "1", "--out", str(out)]) == 0
     ck = torch.load(out, weights_only=False)
