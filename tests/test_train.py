@@ -441,16 +441,22 @@ def test_a_run_mid_cycle_keeps_its_first_weight(small_dataset, tmp_path):
     assert tr.step == 20
 
 
-def test_a_new_cycle_can_train_with_more_refinement_steps(small_dataset, tmp_path, capsys):
-    """--resume --steps N --refine-steps 4: the new cycle's loss sums 4 steps (Alg. 1), the plan setting
-    follows (Sec. 5); another T mid-cycle is refused before anything is written; T < 1 is an error."""
+def _finished_and_stopped(small_dataset, tmp_path):
+    """The tiny preset, 20 steps: one run finished (run.pt) and one stopped mid-cycle at 10 (part.pt),
+    with part's bytes and log as they were: (cfg, out, part, before, log_before)."""
     cfg = preset("tiny")
     cfg = replace(cfg, train=replace(cfg.train, steps=20, log_every=10, idm_final_steps=0))
     out = tmp_path / "run.pt"
     train(cfg, small_dataset, out, progress=False)
     part = tmp_path / "part.pt"
     train(cfg, small_dataset, part, progress=False, stop_at=10)
-    before, log_before = part.read_bytes(), part.with_suffix(".log.jsonl").read_bytes()
+    return cfg, out, part, part.read_bytes(), part.with_suffix(".log.jsonl").read_bytes()
+
+
+def test_a_new_cycle_can_train_with_more_refinement_steps(small_dataset, tmp_path, capsys):
+    """--resume --steps N --refine-steps 4: the new cycle's loss sums 4 steps (Alg. 1), the plan setting
+    follows (Sec. 5); another T mid-cycle is refused before anything is written; T < 1 is an error."""
+    cfg, out, part, before, log_before = _finished_and_stopped(small_dataset, tmp_path)
     t4 = replace(cfg, train=replace(cfg.train, refine_steps=4))
     with pytest.raises(ValueError, match="refine-steps 2"):
         train(t4, small_dataset, part, progress=False, resume=True)
@@ -485,12 +491,7 @@ def test_a_new_cycle_can_name_nearer_goals(small_dataset, tmp_path, capsys):
     assert G.min() == 1 and G.max() == near.horizon and (G < cfg.model.max_past).any()
     assert torch.equal(w.future[torch.arange(2000), G - 1], w.goal)            # the goal state is G latents ahead
     assert an.lambda_to_steps(0.0, near) == near.stride and an.lambda_to_steps(0.0, cfg.model) == 2 * cfg.model.stride
-    cfg = replace(cfg, train=replace(cfg.train, steps=20, log_every=10, idm_final_steps=0))
-    out = tmp_path / "run.pt"
-    train(cfg, small_dataset, out, progress=False)
-    part = tmp_path / "part.pt"
-    train(cfg, small_dataset, part, progress=False, stop_at=10)
-    before, log_before = part.read_bytes(), part.with_suffix(".log.jsonl").read_bytes()
+    cfg, out, part, before, log_before = _finished_and_stopped(small_dataset, tmp_path)
     with pytest.raises(ValueError, match="mid-cycle with --goal-min 2"):
         train(replace(cfg, model=near), small_dataset, part, progress=False, resume=True)
     assert part.read_bytes() == before and part.with_suffix(".log.jsonl").read_bytes() == log_before
