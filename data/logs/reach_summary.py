@@ -30,3 +30,7 @@ for f in sys.argv[1:]:
               f"{sorted(round(e['final_xy_dist'], 2) for e in down)}")
         # min_dist = the cube's closest distance to the goal over the episode (0.4 = the 4 cm bar)
         print(f"   failures that ever had the cube within 4 cm of the goal: {sum(e['min_dist'] < 0.4 for e in fails)}")
+        # the near misses (twenty-ninth session): within 5 cm at some step; held >= 6 cm up within 6 cm in the plane
+        print(f"   failures within 5 cm of the goal at some step: {sum(e['min_dist'] < 0.5 for e in fails)}; "
+              f"held at the end >= 6 cm up within 6 cm of the goal in the table plane: "
+              f"{sum(e['final_contact'] and e['final_height'] >= 0.6 and e['final_xy_dist'] <= 0.6 for e in fails)}")
