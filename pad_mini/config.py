@@ -176,9 +176,10 @@ def _cpu() -> PaDConfig:
       last 4K updates through ``--first-weight 24``, E15/E20/E30; not tried from scratch),
       ``goal_weight`` (each window's goal latent weighted in the loss, ``--goal-weight``; on the
       wide line's 52K stage G1 / G2: 77 / 76 % on eval seed 0 against 63 / 71 % without it, 69 / 81 %
-      on eval seed 1; 12x in the shipped noisy file's last 4K updates, G2),
+      on eval seed 1; 12x in the shipped noisy file's last 4K updates, G2 and G7),
       ``goal_min`` (the nearest goal a training window names, ``--goal-min``; the paper's P_max = 4
-      here; 1 in G2's last stage, G7: 91 against G2's 86 % on eval seed 2; a lead being confirmed) and
+      here; 1 in the shipped noisy file's last 4K updates, G7: 260 of 300 over eval seeds 0-2 against
+      242 for the same stage with P_max, G2, on one machine) and
       ``warm_start`` (candidates started from the previous plan; W1/W2: 69 -> 25 % on noisy,
       78 -> 60 % on play, so every candidate starts from noise as in Alg. 2).
     - planning: B=64 candidates (measured: a call costs ~2 ms per candidate on one core, so the
@@ -203,8 +204,8 @@ def _cpu_wide() -> PaDConfig:
     preset's 0.52M and the paper's 6.5M), and E's conv strides (2, 1), which pay for half of the
     extra cost (``tests/benchmarks/train_throughput.py --variants``: 1.4x the cpu preset's step,
     2.7x the cpu preset with strides (2, 1)). Everything else, and the recipe, as the cpu preset.
-    The shipped noisy file's preset since the twenty-second session (E35, then G2: 52K updates,
-    637 min on one core, over several sessions; data/README.md names each stage's command)."""
+    The shipped noisy file's preset since the twenty-second session (E35, G2, then G7: 52K updates,
+    651 min on one core, over several sessions; data/README.md names each stage's command)."""
     cpu = _cpu()
     return replace(cpu, name="cpu-wide",
                    model=replace(cpu.model, latent_dim=64, width=256, conv_channels=(128, 256),
