@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The thirty-fifth session's hand-over (named in data/experiments.md): when G10's second stage has
+# The thirty-fifth session's hand-over (the plan named in data/experiments.md; command in data/README.md): when G10's second stage has
 # written its file and its eval-seed-2 read has started, start G10's eval-seed-0 and -1 reads, and stop
 # G11's training just after its next checkpoint (it resumes from there when its script is run again).
 # Usage: nohup data/logs/switch_thirtyfifth.sh > data/logs/switch_thirtyfifth.out 2>&1 &
