@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# G11 (named in the thirty-fifth session) resumed in the thirty-sixth: its two stages exactly as in
-# data/logs/goal_near2_seed1_thirtyfifth.sh (same commands, same logs; a finished stage writes
+# G11 (named in the thirty-fifth session) resumed in the thirty-sixth: its two stages
+# (data/logs/g11_stages.sh, the thirty-fifth session's commands and logs; a finished stage writes
 # nothing, a stopped one resumes from its last checkpoint), then its eval-seed-2 read at T=8 split
 # over the two cores (tasks 1-3 and 4-5, one thread each; a stopped part continues from its last
 # finished task), merged by data/logs/merge_task_results.py into the one result.
@@ -9,11 +9,7 @@
 # Usage: nohup data/logs/g11_thirtysixth.sh > data/logs/g11_thirtysixth.out 2>&1 &
 set -e
 cd "$(dirname "$0")/../.."
-wide="--lr 1e-4 --lr-min 1e-5 --first-weight 24 --preset cpu-wide --goal-min 1 --seed 1"
-data/logs/branch_cpu.sh noisy -44k-widefirst24lr2 48000 widefirst24lr1-near1-seed1 $wide \
-  >> data/logs/wide_48k_widefirst24lr1-near1-seed1_thirtyfifth.out 2>&1
-data/logs/branch_cpu.sh noisy -48k-widefirst24lr1-near1-seed1 52000 widegoal12lr1-near1x2-seed1 $wide --goal-weight 12 \
-  >> data/logs/wide_52k_widegoal12lr1-near1x2-seed1_thirtyfifth.out 2>&1
+data/logs/g11_stages.sh   # its two stages (the same commands and logs since the thirty-fifth session)
 name=pad_cpu_cube-single-noisy-52k-widegoal12lr1-near1x2-seed1
 out=data/results/$name-T8-evalseed2.json
 [ -e $out ] && exit 0

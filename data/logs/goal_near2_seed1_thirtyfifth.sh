@@ -8,11 +8,7 @@
 # Usage: nohup data/logs/goal_near2_seed1_thirtyfifth.sh > data/logs/goal_near2_seed1_thirtyfifth.out 2>&1 &
 set -e
 cd "$(dirname "$0")/../.."
-wide="--lr 1e-4 --lr-min 1e-5 --first-weight 24 --preset cpu-wide --goal-min 1 --seed 1"
-data/logs/branch_cpu.sh noisy -44k-widefirst24lr2 48000 widefirst24lr1-near1-seed1 $wide \
-  >> data/logs/wide_48k_widefirst24lr1-near1-seed1_thirtyfifth.out 2>&1
-data/logs/branch_cpu.sh noisy -48k-widefirst24lr1-near1-seed1 52000 widegoal12lr1-near1x2-seed1 $wide --goal-weight 12 \
-  >> data/logs/wide_52k_widegoal12lr1-near1x2-seed1_thirtyfifth.out 2>&1
+data/logs/g11_stages.sh   # its two stages (the same commands and logs since the thirty-fifth session)
 out=data/results/pad_cpu_cube-single-noisy-52k-widegoal12lr1-near1x2-seed1-T8-evalseed2.json
 [ -e $out ] || data/logs/eval_run.sh pad_cpu_cube-single-noisy-52k-widegoal12lr1-near1x2-seed1 --refine-steps 8 --seed 2 \
   --out $out >> data/logs/eval_noisy_52k_widegoal12lr1-near1x2-seed1_T8_evalseed2_thirtyfifth.out 2>&1
