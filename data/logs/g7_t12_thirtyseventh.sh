@@ -8,7 +8,7 @@ cd "$(dirname "$0")/../.."
 name=pad_cpu_cube-single-noisy-52k-widegoal12lr1-near1
 read_seed() {  # $1 = eval seed, $2 = result file
   [ -e "$2" ] || data/logs/eval_run.sh $name --refine-steps 12 --seed $1 --out "$2" \
-    > data/logs/eval_noisy_g7_T12_evalseed$1_thirtyseventh.out 2>&1
+    >> data/logs/eval_noisy_g7_T12_evalseed$1_thirtyseventh.out 2>&1   # appends, so a continued read keeps its log
   echo "$(date +%T) eval seed $1 done (rc $?)"
 }
 read_seed 0 data/results/$name-T12.json &
