@@ -36,8 +36,10 @@ test: $(STAMP)
 	PAD_MINI_FAST=1 OMP_NUM_THREADS=$(TEST_THREADS) $(PY) -m pytest --nbmake --nbmake-timeout=1200 notebooks/; \
 	  rc=$$?; [ $$rc -eq 0 ] || [ $$rc -eq 5 ]
 
+# JupyterLab refuses to start as root (a container, a cloud machine) unless told it may.
+ROOT_FLAG := $(if $(filter 0,$(shell id -u)),--allow-root,)
 lab: $(STAMP)
-	$(PY) -m jupyter lab notebooks/
+	$(PY) -m jupyter lab $(ROOT_FLAG) notebooks/
 
 # The README's figures (data/figures/*.png) from the shipped results and logs.
 figures: $(STAMP)

@@ -9,6 +9,7 @@
 """
 from __future__ import annotations
 
+import time
 from collections import deque
 from dataclasses import replace
 
@@ -16,7 +17,7 @@ import numpy as np
 import torch
 
 from .checkpoint import load_models
-from .planner import Plan, Planner, shift_plan
+from .planner import Plan, Planner
 
 
 class BatchAgent:
@@ -25,21 +26,20 @@ class BatchAgent:
     def __init__(self, planner: Planner, stride: int, max_past: int):
         self.planner, self.stride, self.max_past = planner, stride, max_past
         self.history_len = (max_past - 1) * stride + 1  # raw observations the strided past needs
-        cfg = planner.cfg
-        if cfg.warm_start and cfg.act_steps and cfg.act_steps != cfg.replan_every * stride:
-            raise ValueError(f"warm_start needs whole planned transitions executed (act_steps 0 or "
-                             f"{cfg.replan_every * stride}), got act_steps={cfg.act_steps}: set one of them to 0")
+        self.obs_dim = planner.model.cfg.obs_dim
         self.last_plan: Plan | None = None
         self.plan_calls, self.plan_time_s = 0, 0.0
-        self.reset(np.zeros((0, planner.model.cfg.obs_dim)))
+        self.reset(np.zeros((0, self.obs_dim)))
 
     def reset(self, goals: np.ndarray) -> None:
         """Start new episodes with goals (E, S) (``info['goal']`` from each env's reset)."""
-        self.goals = torch.as_tensor(np.asarray(goals), dtype=torch.float32)
+        goals = np.asarray(goals, dtype=np.float32)
+        if goals.ndim != 2 or goals.shape[1] != self.obs_dim:
+            raise ValueError(f"goals must have shape (E, {self.obs_dim}), got {goals.shape}")
+        self.goals = torch.as_tensor(goals)
         E = len(self.goals)
         self.hist = [deque(maxlen=self.history_len) for _ in range(E)]
         self.queue = [deque() for _ in range(E)]
-        self.prev = [None] * E  # each env's last plan (H, D), for ``warm_start``; none at an episode start
         self.in_force: list[Plan | None] = [None] * E  # env i's plan whose actions it executes now
         self.replanned: list[int] = []                 # the envs the last ``act`` planned for
 
@@ -49,41 +49,30 @@ class BatchAgent:
         idx = list(range(len(h) - 1, -1, -self.stride))[: self.max_past][::-1]
         return torch.as_tensor(np.stack([h[j] for j in idx]), dtype=torch.float32)  # (P, S)
 
-    def _warm(self, need: list) -> torch.Tensor | None:
-        """The previous plans of envs ``need``, shifted by the N transitions executed since (NaN: none)."""
-        cfg = self.planner.cfg
-        if not cfg.warm_start:
-            return None
-        mc = self.planner.model.cfg
-        nan = torch.full((mc.horizon, mc.latent_dim), float("nan"))
-        prev = torch.stack([nan if self.prev[i] is None else self.prev[i] for i in need])  # (E', H, D)
-        return shift_plan(prev, cfg.replan_every)
-
     def act(self, obs: np.ndarray, active=None) -> np.ndarray:
         """obs (E, S) -> actions (E, A). ``active`` (E,) bool: envs still running (others get zeros)."""
-        import time
-
-        E = len(obs)
+        obs = np.asarray(obs, dtype=np.float32)
+        E = len(self.goals)
+        if obs.shape != (E, self.obs_dim):
+            raise ValueError(f"obs must have shape ({E}, {self.obs_dim}) for the {E} goals given to reset, "
+                             f"got {obs.shape}")
         active = np.ones(E, bool) if active is None else np.asarray(active, bool)
         for i in np.flatnonzero(active):
-            self.hist[i].append(np.asarray(obs[i], dtype=np.float32))
-        need = [i for i in np.flatnonzero(active) if not self.queue[i]]
+            self.hist[i].append(obs[i])
+        need = [int(i) for i in np.flatnonzero(active) if not self.queue[i]]
         if need:
             pasts = [self._past(i) for i in need]
             P = min(p.shape[0] for p in pasts)  # equal unless episodes started at different times
             past = torch.stack([p[-P:] for p in pasts])                            # (E', P, S)
-            warm = self._warm(need)                                                  # (E', H, D) or None
             t0 = time.perf_counter()
-            plan = self.planner.plan(past, self.goals[need], record=False, warm=warm)
+            plan = self.planner.plan(past, self.goals[need], record=False)        # Alg. 2
             self.plan_time_s += time.perf_counter() - t0
             self.plan_calls += 1
             self.last_plan = plan
-            n_act = self.planner.cfg.act_steps or plan.actions.shape[1]                # env steps before replanning
             for j, i in enumerate(need):
-                self.queue[i].extend(plan.actions[j, :n_act].numpy())
-                self.prev[i] = plan.z_plan[j]
+                self.queue[i].extend(plan.actions[j].numpy())                      # N*s decoded actions
                 self.in_force[i] = plan.for_env(j)
-        self.replanned = [int(i) for i in need]
+        self.replanned = need
         out = np.zeros((E, self.planner.model.cfg.action_dim), dtype=np.float32)
         for i in np.flatnonzero(active):
             out[i] = self.queue[i].popleft()
@@ -97,8 +86,10 @@ class Agent:
         self._agent = batch_agent
 
     @classmethod
-    def from_checkpoint(cls, path, device=None, seed: int = 0, **planner_overrides) -> "Agent":
-        return cls(load_batch_agent(path, device, seed, **planner_overrides))
+    def from_checkpoint(cls, path, device=None, seed: int = 0, threads: int | None = 1, bf16: bool = False,
+                        **overrides) -> "Agent":
+        """``overrides``: num_candidates, top_k, refine_steps, replan_every (default: the checkpoint's)."""
+        return cls(load_batch_agent(path, device, seed, threads, bf16, **overrides))
 
     @property
     def planner(self) -> Planner:
@@ -111,25 +102,33 @@ class Agent:
     def reset(self, goal: np.ndarray) -> None:
         """goal: the 28-d goal observation (``info['goal']`` from ``env.reset``)."""
         goal = np.asarray(goal, dtype=np.float32)
-        if goal.shape != (self.planner.model.cfg.obs_dim,):
-            raise ValueError(f"goal must have shape ({self.planner.model.cfg.obs_dim},), got {goal.shape}")
+        if goal.shape != (self._agent.obs_dim,):
+            raise ValueError(f"goal must have shape ({self._agent.obs_dim},), got {goal.shape}")
         self._agent.reset(goal[None])
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """obs (S,) -> action (A,) in [-1, 1]."""
         if len(self._agent.goals) != 1:
             raise RuntimeError("call agent.reset(goal) before agent.act(obs)")
-        return self._agent.act(np.asarray(obs)[None])[0]
+        obs = np.asarray(obs, dtype=np.float32)
+        if obs.shape != (self._agent.obs_dim,):
+            raise ValueError(f"obs must have shape ({self._agent.obs_dim},) (the cube-single state), got {obs.shape}")
+        return self._agent.act(obs[None])[0]
 
 
-def load_batch_agent(path, device=None, seed: int = 0, **planner_overrides) -> BatchAgent:
-    """A BatchAgent from a checkpoint; overrides: num_candidates, top_k, refine_steps, replan_every, act_steps, warm_start,
-    lambda_scale."""
+def load_batch_agent(path, device=None, seed: int = 0, threads: int | None = 1, bf16: bool = False,
+                     **overrides) -> BatchAgent:
+    """A BatchAgent from a checkpoint. ``threads``: torch's intra-op threads for this process
+    (1 by default: with the other core busy, two threads wait on each other at every op,
+    ``tests/benchmarks/plan_latency.py``; None leaves torch's default). ``bf16``: plan under
+    bfloat16 autocast (``Planner.bf16``). ``overrides``: plan settings."""
+    if threads is not None:
+        torch.set_num_threads(threads)
     cfg, model, idm, norm, _ = load_models(path, device)
     known = set(cfg.plan.__dataclass_fields__)
-    bad = set(planner_overrides) - known
+    bad = set(overrides) - known
     if bad:
         raise TypeError(f"unknown planner settings {sorted(bad)}; choose from {sorted(known)}")
-    plan_cfg = replace(cfg.plan, **{k: v for k, v in planner_overrides.items() if v is not None})
-    planner = Planner(model, idm, norm, plan_cfg, torch.Generator().manual_seed(seed))
+    plan_cfg = replace(cfg.plan, **{k: v for k, v in overrides.items() if v is not None})
+    planner = Planner(model, idm, norm, plan_cfg, torch.Generator().manual_seed(seed), bf16=bf16)
     return BatchAgent(planner, cfg.model.stride, cfg.model.max_past)

@@ -1,4 +1,4 @@
-"""Typed configs and named presets: ``preset("paper")`` and ``preset("cpu")``.
+"""Typed configs and named presets: ``preset("paper")``, ``preset("cpu")``, ``preset("cpu-wide")``, ``preset("tiny")``.
 
 Symbols (one table everywhere): ``B`` batch or candidates, ``P`` past length,
 ``H`` horizon (future latents), ``D`` latent dim, ``S`` state dim, ``A`` action
@@ -7,8 +7,12 @@ two latents; 1 in the paper).
 """
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass, field, fields, replace
+
+
+def _check(cond: bool, msg: str) -> None:
+    if not cond:
+        raise ValueError(msg)
 
 
 @dataclass
@@ -36,8 +40,13 @@ class ModelConfig:
     goal_dims: str = "full"           # 'full': s_g is the 28-d state (paper); 'cube': only dims 19:28
     goal_min: int | None = None       # G's lower end, latents ahead (Sec. 4.3: G in [P_max, H]); None: P_max
     idm_hidden: int = 512             # g: MLP with two hidden layers (Sec. 4.5)
-    idm_gap: int = 1                  # g(z_t, z_{t+gap}) -> the s actions after z_t; 1: consecutive latents (Sec. 4.5)
     eta_init: float = 2.5             # learnable step size, init 2.5 (App. B)
+
+    def __post_init__(self):
+        _check(self.goal_dims in ("full", "cube"), f"goal_dims must be 'full' or 'cube', got {self.goal_dims!r}")
+        _check(self.goal_min is None or 1 <= self.goal_min <= self.horizon,
+               f"goal_min must be in [1, H={self.horizon}] latents ahead (or None: P_max), got {self.goal_min}")
+        _check(self.width % self.n_heads == 0, f"width {self.width} must be divisible by n_heads {self.n_heads}")
 
     @property
     def goal_lo(self) -> int:
@@ -67,12 +76,20 @@ class TrainConfig:
     idm_final_steps: int = 0          # extra g-only steps on the final frozen encoder
     idm_latents: str = "encoded"      # g's inputs in those steps: 'encoded' f(s_t), f(s_t+s) (Sec. 4.5), or
                                       # 'refined': also (f(s_t), first latent of a plan refined from noise)
-    idm_loss: str = "mse"             # g's regression loss: 'mse' (conditional mean), or 'l1' (conditional
-                                      # median: robust to the noisy data's 10 % uniform random actions)
     obs_std_floor: float = 0.05       # normalisation: std floored (joint 5 is almost constant)
     log_every: int = 50               # steps between log lines
     checkpoint_minutes: float = 5.0   # wall-clock minutes between checkpoints
-    snapshot_every: int = 0           # keep a copy every N steps in snapshots/ (learning curves); 0: none
+
+    def __post_init__(self):
+        for name in ("steps", "batch_size", "refine_steps", "log_every"):
+            _check(getattr(self, name) >= 1, f"{name} must be a positive integer, got {getattr(self, name)!r}")
+        for name in ("lr", "idm_lr", "first_weight", "goal_weight", "obs_std_floor", "checkpoint_minutes"):
+            _check(getattr(self, name) > 0, f"{name} must be positive, got {getattr(self, name)!r}")
+        _check(0 <= self.lr_min <= self.lr, f"lr_min must be in [0, lr={self.lr:g}] (a cosine decay "
+                                            f"from lr to lr_min), got {self.lr_min!r}")
+        _check(self.idm_final_steps >= 0, f"idm_final_steps must be >= 0, got {self.idm_final_steps!r}")
+        _check(self.idm_latents in ("encoded", "refined"),
+               f"idm_latents must be 'encoded' or 'refined', got {self.idm_latents!r}")
 
 
 @dataclass
@@ -83,18 +100,19 @@ class PlanConfig:
     top_k: int = 5                    # K (Sec. 5)
     refine_steps: int = 2             # T, same as training (Sec. 5)
     replan_every: int = 1             # N planned transitions executed before replanning (Sec. 5)
-    act_steps: int = 0                # env actions executed before replanning; 0: all N*s decoded ones.
-                                      # With s > 1, 1 replans every env step (the paper's N=1 at s=1)
-    warm_start: int = 0               # candidates (of B) started from the previous plan, shifted by the
-                                      # N executed transitions and corrupted as in training (Sec. 4.3);
-                                      # the others from noise (Alg. 2, line 2). Paper: 0 (all from noise)
-    lambda_scale: float = 1.0         # selection logits = -lambda_scale * lambda over the top K (Alg. 2,
-                                      # line 11). Paper: 1 ("logits proportional to -lambda", a mild bias
-                                      # toward sooner plans); larger: sharper (1e6: the lowest lambda)
 
     def __post_init__(self):
-        if not (math.isfinite(self.lambda_scale) and self.lambda_scale >= 0):
-            raise ValueError(f"lambda_scale must be a finite number >= 0 (paper: 1), got {self.lambda_scale!r}")
+        for name in ("num_candidates", "top_k", "refine_steps", "replan_every"):
+            _check(isinstance(getattr(self, name), int) and getattr(self, name) >= 1,
+                   f"plan setting {name} must be a positive integer, got {getattr(self, name)!r}")
+        _check(self.top_k <= self.num_candidates, f"top_k={self.top_k} is larger than num_candidates="
+                                                  f"{self.num_candidates}: choose K <= B (Alg. 2, line 10)")
+
+
+# Fields that older checkpoints carry and this version dropped, with the values that behave as now.
+# ``None``: any value (training-only bookkeeping). Another value fails to load, naming the field.
+RETIRED = {"ModelConfig": {"idm_gap": (1,)}, "TrainConfig": {"idm_loss": None, "snapshot_every": None},
+           "PlanConfig": {"act_steps": (0,), "warm_start": (0,), "lambda_scale": (1.0,)}}
 
 
 @dataclass
@@ -110,13 +128,19 @@ class PaDConfig:
         return asdict(self)
 
     @staticmethod
-    def from_dict(d: dict) -> "PaDConfig":
+    def from_dict(d: dict, written_by: str = "an unknown version") -> "PaDConfig":
+        """The config stored in a checkpoint; ``written_by`` names its format in errors."""
         def build(cls, sub):
             known = {f.name for f in fields(cls)}
-            unknown = set(sub) - known
-            if unknown:
-                raise ValueError(f"unknown {cls.__name__} fields {sorted(unknown)}: checkpoint from another version?")
-            kw = {k: tuple(v) if isinstance(v, list) else v for k, v in sub.items()}
+            kw = {}
+            for k, v in sub.items():
+                if k in known:
+                    kw[k] = tuple(v) if isinstance(v, list) else v
+                    continue
+                retired = RETIRED[cls.__name__].get(k, ())
+                if retired is not None and v not in retired:
+                    raise ValueError(f"{cls.__name__}.{k} = {v!r} is unknown to this version of pad_mini "
+                                     f"(the file was written by {written_by}); that setting was removed")
             return cls(**kw)
         return PaDConfig(name=d["name"], model=build(ModelConfig, d["model"]),
                          train=build(TrainConfig, d["train"]), plan=build(PlanConfig, d["plan"]))
@@ -129,83 +153,25 @@ def _paper() -> PaDConfig:
 
 
 def _cpu() -> PaDConfig:
-    """The preset a 2-core laptop trains in about an hour (8K updates of batch 64 on one core).
-
-    One run of it is one cosine cycle. The shipped checkpoints are this preset continued for more
-    cycles with ``--resume --steps`` (``data/logs/continue_cpu.sh``: each adds 8K updates, 5e-4 -> 1e-4)
-    and g fine-tuned again, the shipped play one on refined plans (``idm_latents='refined'`` via
-    ``data/logs/idm_refined.sh``). Measured in data/experiments.md (E1-E12): play success 5 % (8K
-    updates) -> 27 % (16K) -> 60 % (24K, refined g) -> 73 % (32K) -> 75 % (40K), and the shipped play
-    file is that 40K run + 4K updates at 2e-4 -> 2e-5 with ``first_weight`` 24 (below), g on refined plans:
-    89 % at T=8 (E33, the recipe's second draw of windows; its first, E30: 85 %); noisy
-    6 % (8K) -> 4 % (16K) -> 18 % (24K) -> 17 % (32K) -> 11 % (40K): with these 5e-4 restarts noisy
-    stops learning to reach the cube; lower-lr cycles from 24K instead, 2e-4 -> 2e-5 then 1e-4 ->
-    1e-5 (``data/logs/branch_cpu.sh``, ``--lr``/``--lr-min``), reached 26 % (32K; 20 % with
-    another draw of windows) and 29 % (40K); 4K more updates at 1e-4 -> 1e-5 with the first future
-    latent weighted 24x in the loss (``first_weight``, E15; the one transition executed, and on noisy
-    data the one the plain loss never learned) reached 43 % (44K, E15; the same updates with
-    weight 1: 26 %, E17), and at 2e-4 -> 2e-5 instead 55 % (44K, E20); the weight average of E20
-    and two sibling branches (S1, ``python -m pad_mini.checkpoint average``: 69 % at T=8; E20 alone
-    63 %, E20s alone 68 %) was the noisy file until the ``cpu-wide`` preset (below) replaced it; the
-    shipped files plan with T=8 refinement steps, stored in their plan config by ``python -m
-    pad_mini.checkpoint set-plan`` (noisy T=2 / 4 / 8: 55 / 58 / 63 %, E20-T4, E20-T8; play
-    (E8r) 75 / 70 / 78 %, and 71 against 78 % at T=2 / 8 on eval seed 1; T=12 and 16 were worse on the
-    lever set, L30, L31): a deviation, the paper plans with the training T. This preset itself
-    keeps T=2 at inference.
-
-    Every deviation from the paper, and where it comes from ("measured" = this repository's
-    benchmarks and data/experiments.md; "lead" = the prototype measurements of issue 6):
-    - widths: d=32, conv 64->128, width 128, 2 blocks (0.52M parameters against 6.5M); measured:
-      a batch-64 step costs ~0.4 s on one core, the paper preset ~15 s per batch-512 step on two.
-    - temporal stride s=4 (the paper plans every env step): H=24 future latents cover 96 env
-      steps, as far as the evaluation goals lie (80-100 steps), with P_max=4 past latents
-      (16 steps). Lead: an unstrided H=40 model never moved the cube; the strided one lifted it.
-    - the convolution keeps the temporal resolution (strides 1,1), as in the strided lead;
-      measured: strides (2,1) halve the step cost (README "Performance") but cost control at equal
-      updates (E31, play at 16K: 26 against 33 %; E32, noisy through its whole recipe: 45 against
-      E20's 63 % at T=8).
-    - inverse dynamics decodes the s=4 actions between two planned latents (executed open loop).
-    - batch 64 with lr 1e-3 -> 1e-4: lead: on this CPU the cost per window is linear in batch
-      size, so small batches buy more updates for the same wall time.
-    - the goal token sees only the cube part of s_g (dims 19:28). Lead: evaluation goals carry a
-      random arm pose and a full-state model chased that pose instead of the cube. Success is
-      judged on the cube alone. The paper preset keeps the full state.
-    - options measured and left at the paper's values in the preset (data/experiments.md):
-      ``idm_gap`` (g reading the plan k latents ahead; L18-L22: no gain at equal training) and
-      ``first_weight`` (the first future latent weighted in the loss; used for both shipped files'
-      last 4K updates through ``--first-weight 24``, E15/E20/E30; not tried from scratch),
-      ``goal_weight`` (each window's goal latent weighted in the loss, ``--goal-weight``; on the
-      wide line's 52K stage G1 / G2: 77 / 76 % on eval seed 0 against 63 / 71 % without it, 69 / 81 %
-      on eval seed 1; 12x in the shipped noisy file's last 4K updates, G2 and G7),
-      ``goal_min`` (the nearest goal a training window names, ``--goal-min``; the paper's P_max = 4
-      here; 1 in the shipped noisy file's last 4K updates, G7: 260 of 300 over eval seeds 0-2 against
-      242 for the same stage with P_max, G2, on one machine) and
-      ``warm_start`` (candidates started from the previous plan; W1/W2: 69 -> 25 % on noisy,
-      78 -> 60 % on play, so every candidate starts from noise as in Alg. 2).
-    - planning: B=64 candidates (measured: a call costs ~2 ms per candidate on one core, so the
-      paper's B=768 would take ~1.5 s and B=256 ~0.5 s; README "Performance"), replan after
-      every planned transition (N=1 = 4 env steps).
-    """
+    """A 0.52M-parameter model a 2-core laptop trains: temporal stride 4 (H=24 latents cover 96
+    env steps), a cube-only goal token, batch 64, 8K updates (about an hour on one core).
+    The shipped play model is this architecture trained longer (data/experiments.md); every way it
+    differs from the paper is in the README's deviations table."""
     return PaDConfig(
         name="cpu",
         model=ModelConfig(latent_dim=32, horizon=24, max_past=4, stride=4, encoder_hidden=128,
                           conv_channels=(64, 128), conv_strides=(1, 1), width=128, n_blocks=2,
                           n_heads=4, goal_hidden=128, lambda_hidden=128, projector_hidden=128,
                           goal_dims="cube", idm_hidden=256),
-        train=TrainConfig(steps=8_000, batch_size=64, lr=1e-3, lr_min=1e-4, idm_final_steps=2000,
-                          snapshot_every=2000),
+        train=TrainConfig(steps=8_000, batch_size=64, lr=1e-3, lr_min=1e-4, idm_final_steps=2000),
         plan=PlanConfig(num_candidates=64, top_k=5, refine_steps=2, replan_every=1),
     )
 
 
 def _cpu_wide() -> PaDConfig:
-    """The capacity lever of data/experiments.md (E34): the cpu preset with latent d=64 and
-    Transformer width 256 (every hidden layer widened with it; 2.05M parameters against the cpu
-    preset's 0.52M and the paper's 6.5M), and E's conv strides (2, 1), which pay for half of the
-    extra cost (``tests/benchmarks/train_throughput.py --variants``: 1.4x the cpu preset's step,
-    2.7x the cpu preset with strides (2, 1)). Everything else, and the recipe, as the cpu preset.
-    The shipped noisy file's preset since the twenty-second session (E35, G2, then G7: 52K updates,
-    651 min on one core, over several sessions; data/README.md names each stage's command)."""
+    """The cpu preset widened for the noisy dataset: latent d=64, Transformer width 256 (every
+    hidden layer with it; 2.05M parameters) and E's conv strides (2, 1), which pay for half of the
+    extra cost. The shipped noisy model's architecture."""
     cpu = _cpu()
     return replace(cpu, name="cpu-wide",
                    model=replace(cpu.model, latent_dim=64, width=256, conv_channels=(128, 256),
@@ -236,5 +202,5 @@ def preset(name: str, **overrides) -> PaDConfig:
     ``preset("cpu", train=replace(preset("cpu").train, steps=100))``.
     """
     if name not in PRESETS:
-        raise ValueError(f"unknown preset {name!r}; choose one of {sorted(PRESETS)}")
+        raise ValueError(f"unknown preset {name!r}; choose one of {', '.join(sorted(PRESETS))}")
     return replace(PRESETS[name](), **overrides)

@@ -28,6 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .seeding import derive_seed
+
 EPISODE_ROWS = 1001
 # key -> (trailing shape, dtype) of OGBench's cube-single files.
 SCHEMA = {
@@ -44,11 +46,6 @@ KINDS = {"cube-single-play-v0": "play", "cube-single-noisy-v0": "noisy"}
 class EpisodeStats:
     subtasks: int = 0   # oracle targets finished (``oracle.done``)
     successes: int = 0  # of those, how many had the cube within 4 cm of the target
-
-
-def episode_seed(seed: int, episode: int) -> int:
-    """The seed of one episode: independent of which worker runs it."""
-    return int(np.random.SeedSequence([seed, episode]).generate_state(1)[0])
 
 
 def generate_episode(env, kind: str, seed: int, rows: int = EPISODE_ROWS):
@@ -120,7 +117,7 @@ def _worker(job):
     env = _collection_env(rows)
     parts, total = [], EpisodeStats()
     for ep in range(first, first + count):
-        arrays, st = generate_episode(env, kind, episode_seed(seed, ep), rows)
+        arrays, st = generate_episode(env, kind, derive_seed(seed, ep), rows)
         parts.append(arrays)
         total.subtasks += st.subtasks
         total.successes += st.successes
@@ -177,7 +174,7 @@ def generate(kind: str, episodes: int, seed: int, first_episode: int = 0, worker
     return {k: np.concatenate([p[k] for p in parts]) for k in SCHEMA}, total
 
 
-def save_atomic(path: Path, arrays: dict, force: bool = False) -> None:
+def save_npz(path: Path, arrays: dict, force: bool = False) -> None:
     """``np.savez_compressed`` to a temporary file, then rename; never overwrite without ``force``."""
     path = Path(path)
     if path.exists() and not force:
@@ -209,7 +206,14 @@ def validate_file(path) -> None:
         raise FileNotFoundError(
             f"dataset {path} not found. Generate it with:\n  {generate_command(path)}\n"
             "or download the official file (it loads with the same call).")
-    with np.load(path) as f:
+    try:
+        f = np.load(path)
+    except (ValueError, OSError, EOFError) as e:
+        raise ValueError(f"{path} is not a dataset file ({type(e).__name__}): pass a .npz written by "
+                         "`python -m pad_mini.data generate` or an official OGBench file") from None
+    if not isinstance(f, np.lib.npyio.NpzFile):
+        raise ValueError(f"{path} holds one array, not a dataset (.npz with keys observations, actions, terminals)")
+    with f:
         for key in ("observations", "actions", "terminals"):
             shape = SCHEMA[key][0]
             if key not in f.files:
@@ -240,8 +244,7 @@ def load(path, compact: bool = True) -> dict:
 def fingerprint(dataset: dict) -> str:
     """16 hex digits of a SHA-256 over a loaded dataset's observations and actions: two files with
     the same fingerprint hold the same transitions. The oracles' rollouts differ in floating point
-    between kinds of CPU, so one ``generate`` command can write another split on another machine
-    (data/experiments.md, twenty-fifth session); a resumed run says when its split changed."""
+    between kinds of CPU, so one ``generate`` command can write another split on another machine."""
     h = hashlib.sha256()
     for key in ("observations", "actions"):
         h.update(np.ascontiguousarray(dataset[key], dtype=np.float32).tobytes())
@@ -279,9 +282,6 @@ def main(argv=None) -> int:
     g.add_argument("--workers", type=int, default=1)
     g.add_argument("--rows", type=int, default=EPISODE_ROWS, help="rows per episode (OGBench: 1001)")
     g.add_argument("--force", action="store_true", help="overwrite existing files")
-    g.add_argument("--val-only", action="store_true",
-                   help="write only the validation split (what the probes and diagnostics read), the same "
-                        "file the full command writes, in a tenth of its time")
     i = sub.add_parser("info", help="rows, episodes and fingerprint of a dataset file")
     i.add_argument("path", type=Path)
     args = ap.parse_args(argv)
@@ -296,27 +296,23 @@ def main(argv=None) -> int:
         return 0
 
     out, val = args.out, val_path(args.out)
-    for p in ((val,) if args.val_only else (out, val)):
+    for p in (out, val):
         if p.exists() and not args.force:
             print(f"error: {p} exists; pass --force to overwrite it", file=sys.stderr)
             return 2
     kind = KINDS[args.dataset]
+    for flag, value, low in (("--episodes", args.episodes, 1), ("--workers", args.workers, 1), ("--rows", args.rows, 2)):
+        if value < low:
+            print(f"error: {flag} must be at least {low}, got {value}", file=sys.stderr)
+            return 2
     t0 = time.time()
     n_val = args.episodes // 10
-    if args.val_only and not n_val:
-        print(f"error: --val-only needs --episodes >= 10 (validation: episodes // 10), got {args.episodes}",
-              file=sys.stderr)
-        return 2
     valid, st_val = (generate(kind, n_val, args.seed, args.episodes, args.workers, args.rows)
                      if n_val else (None, None))
-    if args.val_only:
-        save_atomic(val, valid, args.force)
-        print(f"wrote {val}: {len(valid['observations'])} rows, {n_val} episodes; {time.time() - t0:.0f} s")
-        return 0
     train, st = generate(kind, args.episodes, args.seed, 0, args.workers, args.rows)
-    save_atomic(out, train, args.force)
+    save_npz(out, train, args.force)
     if valid is not None:
-        save_atomic(val, valid, args.force)
+        save_npz(val, valid, args.force)
     dt = time.time() - t0
     s = summary(train, st)
     print(f"wrote {out}: {s['rows']} rows, {s['episodes']} episodes, oracle success "

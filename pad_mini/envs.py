@@ -1,32 +1,27 @@
 """OGBench cube-single environments: evaluation (task mode) and data collection.
 
-Importing this module sets up headless rendering first (``rendering.py``),
-because ``MUJOCO_GL`` must be chosen before mujoco is imported.
+The first env made chooses the headless GL backend (``rendering.py``), because ``MUJOCO_GL``
+must be set before mujoco is imported; importing this module does nothing else.
 """
 from __future__ import annotations
 
+import warnings
+
+import numpy as np
+
+from .layout import ACTION_DIM, DATASETS, OBS_LAYOUT
 from .rendering import setup_headless_gl
 
-setup_headless_gl()
 
-import warnings  # noqa: E402
+def _ogbench():
+    """ogbench (and through it mujoco and gymnasium), imported after the GL backend is chosen."""
+    setup_headless_gl()
+    import ogbench
+    import ogbench.manipspace  # noqa: F401  (registers cube-single-v0)
 
-import gymnasium  # noqa: E402
-import numpy as np  # noqa: E402
-import ogbench  # noqa: E402
-import ogbench.manipspace  # noqa: E402,F401  (registers cube-single-v0)
-
-# gymnasium warns on every Box built by OGBench (float64 bounds cast to float32): harmless.
-warnings.filterwarnings("ignore", message=".*precision lowered by casting.*")
-
-from .layout import (  # noqa: E402,F401  (re-exported)
-    ACTION_DIM, ARM_DIMS, CUBE_DIMS, DATASETS, OBS_DIM, OBS_LAYOUT, SUCCESS_RADIUS_M, TASK_IDS, TASK_NAMES,
-)
-
-
-def _check_name(name: str) -> None:
-    if name not in DATASETS:
-        raise ValueError(f"unknown dataset/env name {name!r}; expected one of {DATASETS}")
+    # gymnasium warns on every Box OGBench builds (float64 bounds cast to float32): harmless.
+    warnings.filterwarnings("ignore", message=".*precision lowered by casting.*")
+    return ogbench
 
 
 def make_eval_env(name: str = "cube-single-play-v0", render: bool = False, size: int = 200):
@@ -35,9 +30,10 @@ def make_eval_env(name: str = "cube-single-play-v0", render: bool = False, size:
     Task mode, 200-step limit, ``terminate_at_goal=True``. With ``render=True``
     ``env.render()`` returns an RGB frame and ``reset`` adds ``info['goal_rendered']``.
     """
-    _check_name(name)
+    if name not in DATASETS:
+        raise ValueError(f"unknown dataset/env name {name!r}; expected one of {DATASETS}")
     kw = dict(render_mode="rgb_array", width=size, height=size) if render else {}
-    env = ogbench.make_env_and_datasets(name, env_only=True, **kw)
+    env = _ogbench().make_env_and_datasets(name, env_only=True, **kw)
     _seed_goal_steps(env)
     return env
 
@@ -50,6 +46,8 @@ def _seed_goal_steps(env) -> None:
     goal's arm pose differed between two resets with the same seed. We give the
     env one Box, reseeded by every seeded reset.
     """
+    import gymnasium
+
     base = env.unwrapped
     space = gymnasium.spaces.Box(low=-1.0, high=1.0, shape=(ACTION_DIM,), dtype=np.float32)
 
@@ -69,6 +67,9 @@ def _seed_goal_steps(env) -> None:
 
 def make_collection_env(episode_rows: int = 1001):
     """The data-collection env of OGBench's ``generate_manipspace.py``."""
+    _ogbench()
+    import gymnasium
+
     return gymnasium.make("cube-single-v0", terminate_at_goal=False, mode="data_collection",
                           max_episode_steps=episode_rows)
 

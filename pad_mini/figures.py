@@ -1,145 +1,556 @@
-"""The README's figures, as PNGs, from the shipped results, logs and checkpoints.
+"""Figures of notebooks 04-06, and the README's figures (``make figures``).
 
-    python -m pad_mini.figures [--out data/figures] [--no-rollout]      (or: make figures)
+    python -m pad_mini.figures [--data data] [--out DATA/figures] [--no-rollout] [--task K]
 
-Writes, each only when what it needs is there (otherwise it prints why it skipped it):
+redraws the README's PNGs from the shipped results, logs and checkpoints (file locations
+are arguments, relative to the current directory):
 
-    training_curves.png      data/checkpoints/pad_cpu_cube-single-{play,noisy}.log.jsonl
-    success_per_task.png     data/results/pad_cpu_cube-single-{play,noisy}.json against the paper
-    success_vs_training_time.png  every full-protocol data/results/pad_cpu_cube-single-*.json
-    episode_lengths.png      the same results (paper Fig. 6)
-    replanning_interval.png  data/results/ablation_N*_{play,noisy}.json (paper Fig. 7)
-    rollout_strip.png        one closed-loop episode of the shipped play checkpoint, rendered (~1 min)
-    lambda_over_episode.png  the lambda chosen at each replanning of that episode (paper Fig. 3, left)
+    success_per_task.png     results/{play,noisy}-evalseed0.json against the paper (Tables 1, 2)
+    training_curves.png      checkpoints/pad_cpu_cube-single-{play,noisy}.log.jsonl
+    episode_lengths.png      the same results (paper Fig. 5)
+    rollout_strip.png        one closed-loop episode of the play checkpoint, rendered (about a minute)
+    lambda_over_episode.png  the lambda chosen at each planning call of that episode (paper Fig. 3, left)
+ Notebooks import the helpers below,
+call them and explain what they show; the method never imports this module.
+
+Contents, by notebook:
+    04  ``checkpoint_or_standin``, ``held_out_states``, ``past_window``, ``encode``,
+        ``find_moving_segment``, ``lambda_to_steps``, ``steps_to_lambda``, ``PCA2``,
+        ``plot_energy_descent``, ``plot_refinement_pca``, ``plot_landscape``,
+        ``landscape_sweep``, ``plot_landscape_sweep``
+    05  ``idm_check``, ``plot_idm``, ``plot_decoded_plan``, ``plot_lambda_over_episode``,
+        ``plot_success_bars``
+    06  ``plot_success_bars``, ``plot_episode_lengths``, ``PAPER_PAD``, ``PAPER_STEPS``
+    make figures  ``main``, ``record_episode`` (one filmed episode with its lambda trace)
 """
 from __future__ import annotations
 
 import argparse
+import json
+import math
 import sys
+import tempfile
+from dataclasses import dataclass, replace
 from pathlib import Path
 
-from . import analysis as an
+import matplotlib.pyplot as plt
+import numpy as np
+import torch
+
+from .layout import CUBE_XYZ, SUCCESS_RADIUS_M, TASK_IDS
+
+KINDS = ("play", "noisy")
+COLORS = {"play": "tab:blue", "noisy": "tab:orange"}  # as in notebooks 00-03
+ACTION_NAMES = ("dx", "dy", "dz", "dyaw", "gripper")
+
+# Published PaD success (%, mean, std over 8 seeds), rows task 1..5 then overall: Tables 1 and 2.
+PAPER_PAD = {"play": np.array([(94, 3), (95, 2), (98, 3), (93, 4), (95, 5), (95, 2)]),
+             "noisy": np.array([(99, 2), (99, 2), (100, 0), (94, 5), (98, 4), (98, 2)])}
+# Published mean env steps of successful episodes, rows task 1..5 then overall: Table 3.
+PAPER_STEPS = {"play": np.array([(83, 10), (73, 7), (66, 5), (83, 11), (84, 7), (78, 7)]),
+               "noisy": np.array([(69, 8), (59, 4), (53, 7), (67, 7), (69, 8), (63, 6)])}
 
 
-def fig_training_curves():
-    logs = {k: an.load_log(an.CHECKPOINT_DIR / f"pad_cpu_cube-single-{k}.log.jsonl") for k in an.KINDS}
-    logs = {k: v for k, v in logs.items() if any(r.get("phase") == "pad" for r in v)}
-    if not logs:
-        return None, "no training log in data/checkpoints/"
-    return an.plot_training_logs(logs), f"logs of {', '.join(logs)}"
+def style() -> None:
+    """Readable defaults for every figure."""
+    plt.rcParams.update({"figure.dpi": 100, "font.size": 11, "axes.grid": True, "grid.alpha": 0.3,
+                         "axes.titlesize": 11, "legend.fontsize": 9})
 
 
-def _main_results() -> dict:
-    out = {}
-    for k in an.KINDS:
-        res = an.load_result(an.main_name(k))
-        if res is not None:
-            out[f"ours, {k} ({res['episodes_per_task']} ep/task)"] = res
-    return out
+def kind_of(name: str) -> str:
+    """'play' or 'noisy' from a dataset, env or checkpoint name."""
+    return "noisy" if "noisy" in str(name) else "play"
 
 
-def fig_success():
-    import matplotlib.pyplot as plt
+# ----------------------------------------------------------------------------------------------
+# Models and held-out states
+# ----------------------------------------------------------------------------------------------
+def checkpoint_or_standin(path, dataset: str, load_pretrained: bool = True, steps: int = 300,
+                          episodes: int = 4, rows: int = 300, seed: int = 0) -> tuple[Path, bool]:
+    """The checkpoint at ``path`` if ``load_pretrained`` and it exists, else a freshly trained stand-in.
 
-    results = _main_results()
+    The stand-in (preset ``tiny``, ``steps`` updates on freshly generated episodes, written to a
+    temporary folder) makes every cell run without the shipped file: it shows the mechanics, not
+    what PaD achieves. Returns ``(path, is_standin)`` and prints which one it is.
+    """
+    from . import data
+    from .checkpoint import load_raw
+    from .config import preset
+    from .train import train
+
+    path = Path(path)
+    if load_pretrained and path.exists():
+        ck = load_raw(path)
+        print(f"using {path}: preset {ck['config']['name']!r}, {ck['step']:,} updates, "
+              f"{ck['wall_time_s'] / 3600:.1f} h of training, {ck['num_parameters']:,} parameters")
+        return path, False
+    why = "LOAD_PRETRAINED is False" if not load_pretrained else f"{path} does not exist"
+    print(f"{why}: training a STAND-IN (preset 'tiny', {steps} updates on {episodes} generated episodes); "
+          "its plots show the mechanics, not PaD's quality")
+    work = Path(tempfile.mkdtemp(prefix="pad_mini_standin_"))
+    arrays, _ = data.generate(data.KINDS[dataset], episodes, seed, rows=rows)
+    data.save_npz(work / f"{dataset}.npz", arrays)
+    cfg = preset("tiny")
+    cfg = replace(cfg, train=replace(cfg.train, steps=steps))
+    out = work / f"standin_{kind_of(dataset)}.pt"
+    train(cfg, work / f"{dataset}.npz", out, seed=seed)
+    return out, True
+
+
+@dataclass
+class States:
+    """Raw rows of a few held-out episodes."""
+
+    obs: np.ndarray      # (N, S)
+    actions: np.ndarray  # (N, A)
+    bounds: np.ndarray   # (episodes, 2) first and one-past-last row of each episode
+    source: str          # where they came from
+
+
+def held_out_states(data_dir, dataset: str, episodes: int, rows: int = 1001, seed: int = 0,
+                    load: bool = True) -> States:
+    """``episodes`` episodes of the validation split ``DATA/datasets/<dataset>-val.npz`` (never trained
+    on) if ``load`` and it exists, else freshly generated ones from episode index 10,000 on."""
+    from . import data
+
+    path = Path(data_dir) / "datasets" / f"{dataset}-val.npz"
+    if load and path.exists():
+        with np.load(path) as f:
+            ends = np.flatnonzero(f["terminals"]) + 1
+            bounds = np.stack([np.r_[0, ends[:-1]], ends], 1)[:episodes]
+            n = int(bounds[-1, 1])
+            return States(f["observations"][:n].astype(np.float32), f["actions"][:n].astype(np.float32),
+                          bounds, f"{len(bounds)} validation episodes of {path}")
+    arrays, _ = data.generate(data.KINDS[dataset], episodes, seed, first_episode=10_000, rows=rows)
+    ends = np.flatnonzero(arrays["terminals"]) + 1
+    return States(arrays["observations"], arrays["actions"], np.stack([np.r_[0, ends[:-1]], ends], 1),
+                  f"{episodes} freshly generated {dataset} episodes of {rows} rows")
+
+
+@torch.no_grad()
+def encode(planner, obs: np.ndarray, batch: int = 8192) -> np.ndarray:
+    """f(norm(s)) for raw states (N, S) -> latents (N, D)."""
+    out = [planner.model.encoder(planner.norm(torch.as_tensor(obs[i:i + batch]).float().to(planner.device))).cpu()
+           for i in range(0, len(obs), batch)]
+    return torch.cat(out).numpy()
+
+
+def past_window(obs: np.ndarray, t: int, stride: int, max_past: int, first_row: int = 0) -> np.ndarray:
+    """The strided past of row t: states t-(P-1)s, ..., t-s, t inside its episode -> (P, S)."""
+    return obs[[t - k * stride for k in range(max_past - 1, -1, -1) if t - k * stride >= first_row]]
+
+
+def lambda_to_steps(lam, cfg) -> np.ndarray:
+    """lambda -> env steps to the goal in training (Sec. 4.3): G = G_lo + lambda (H - G_lo) latents of s steps."""
+    return cfg.stride * (cfg.goal_lo + np.asarray(lam) * (cfg.horizon - cfg.goal_lo))
+
+
+def steps_to_lambda(steps, cfg) -> np.ndarray:
+    """The inverse of ``lambda_to_steps`` (unclipped: outside [0, 1] is outside the trained range)."""
+    return (np.asarray(steps) / cfg.stride - cfg.goal_lo) / (cfg.horizon - cfg.goal_lo)
+
+
+def find_moving_segment(states: States, span: int, stride: int, max_past: int, settle: int = 4) -> dict:
+    """A held-out segment in which the demonstrator moved the cube by the most, over ``span`` rows.
+
+    ``t_goal``: the row where the cube comes to rest (the goal state); ``t_first``: ``span`` rows
+    earlier (the first start); ``t_arrive``: the first row the cube is within the success radius of
+    where it ends. Returns ``episode, t_first, t_goal, t_arrive, cube_move_m`` (rows are global).
+    """
+    best = None
+    for e, (a, b) in enumerate(states.bounds):
+        c = states.obs[a:b, CUBE_XYZ]                                                      # (L, 3) obs units
+        for tg in range((max_past - 1) * stride + span, len(c) - settle):
+            rests = np.linalg.norm(c[tg + settle] - c[tg]) < 0.02 and np.linalg.norm(c[tg] - c[tg - 1]) > 0.01
+            move = float(np.linalg.norm(c[tg] - c[tg - span]))
+            if rests and (best is None or move > best[0]):
+                best = (move, e, tg)
+    if best is None:                                                                        # nothing settles
+        best = (0.0, 0, min(int(states.bounds[0, 1] - states.bounds[0, 0]) - 1, (max_past - 1) * stride + span))
+    move, e, tg = best
+    a = int(states.bounds[e, 0])
+    first = max(0, tg - span)
+    c = states.obs[a:a + tg + 1, CUBE_XYZ]
+    near = np.flatnonzero(np.linalg.norm(c[first:] - c[tg], axis=1) < 10 * SUCCESS_RADIUS_M)  # 4 cm, obs units
+    arrive = first + (int(near[0]) if len(near) else tg - first)
+    return dict(episode=e, t_first=a + first, t_goal=a + tg, t_arrive=a + arrive, cube_move_m=move / 10)
+
+
+# ----------------------------------------------------------------------------------------------
+# Notebook 04: refinement and landscapes
+# ----------------------------------------------------------------------------------------------
+class PCA2:
+    """A 2-D PCA fitted on encoded dataset states (the manifold the projector should keep plans on)."""
+
+    def __init__(self, z: np.ndarray):
+        self.mean = z.mean(0)
+        _, sv, vt = np.linalg.svd(z - self.mean, full_matrices=False)
+        self.components, self.explained = vt[:2], sv[:2] ** 2 / (sv ** 2).sum()   # (2, D), (2,)
+
+    def __call__(self, z) -> np.ndarray:
+        """(..., D) -> (..., 2)."""
+        return (np.asarray(z) - self.mean) @ self.components.T
+
+
+def manifold_distance(z: np.ndarray, z_data: np.ndarray, max_data: int = 4000, seed: int = 0) -> np.ndarray:
+    """Distance from each latent (M, D) to its nearest encoded dataset state -> (M,)."""
+    rng = np.random.default_rng(seed)
+    if len(z_data) > max_data:
+        z_data = z_data[rng.choice(len(z_data), max_data, replace=False)]
+    ref, q = torch.as_tensor(z_data).float(), torch.as_tensor(np.asarray(z).reshape(-1, z_data.shape[1])).float()
+    return torch.cat([torch.cdist(q[i:i + 2048], ref).min(1).values for i in range(0, len(q), 2048)]).numpy()
+
+
+def plot_energy_descent(energies: np.ndarray, chosen: int, ax=None):
+    """Energy of every candidate before and after each refinement step, energies (T+1, B)."""
+    ax = ax or plt.subplots(figsize=(5.5, 4))[1]
+    t = np.arange(len(energies))
+    ax.plot(t, energies, c="tab:blue", alpha=0.08, lw=1)
+    ax.plot(t, np.median(energies, 1), "-o", c="k", lw=2, label="median over candidates")
+    ax.plot(t, energies[:, chosen], "-o", c="tab:red", lw=2, label="chosen plan")
+    ax.set(xticks=t, xlabel="refinement step t", ylabel="energy E(z$^{(t)}$) (a.u.)", title="does descent lower the energy?")
+    ax.legend()
+    return ax
+
+
+def plot_refinement_pca(latents: list, z_past, chosen: int, top, pca: PCA2, z_data: np.ndarray, z_goal=None,
+                        steps=None, max_points: int = 4000, seed: int = 0):
+    """Candidates' latents (B*H points; top-K and chosen as paths) over the encoded dataset states,
+    in the data's first two principal components, at refinement steps ``steps`` (default 0, 1, T/2, T).
+
+    ``latents``: T+1 arrays (B, H, D); ``z_past`` (P, D); ``top`` (K,) candidate indices.
+    """
+    T = len(latents) - 1
+    steps = sorted({0, min(1, T), T // 2, T}) if steps is None else steps
+    rng = np.random.default_rng(seed)
+    fig, axes = plt.subplots(1, len(steps), figsize=(4.4 * len(steps), 4.4), sharex=True, sharey=True)
+    axes = np.atleast_1d(axes)
+    d2 = pca(z_data[rng.choice(len(z_data), min(len(z_data), max_points), replace=False)])
+    for ax, t in zip(axes, steps):
+        z = np.asarray(latents[t])                                                          # (B, H, D)
+        flat = z.reshape(-1, z.shape[-1])
+        pts = pca(flat[rng.choice(len(flat), min(len(flat), max_points), replace=False)])
+        ax.scatter(*d2.T, s=3, c="0.75", label="encoded dataset states f(s)", rasterized=True)
+        ax.scatter(*pts.T, s=3, c="tab:blue", alpha=0.25, label="all candidates' latents", rasterized=True)
+        for j, k in enumerate([k for k in np.asarray(top) if k != chosen]):
+            ax.plot(*pca(z[k]).T, c="tab:orange", lw=1, alpha=0.8, label="other top-K" if j == 0 else None)
+        ax.plot(*pca(z[chosen]).T, "-o", c="tab:red", ms=3, lw=1.8, label="chosen plan")
+        ax.plot(*pca(np.asarray(z_past)).T, "s", c="k", ms=6, label="z_past")
+        if z_goal is not None:
+            ax.plot(*pca(np.asarray(z_goal)).T, "*", c="gold", mec="k", ms=16, label="f(s_g)")
+        name = "z$^{(0)}$ ~ N(0, I)" if t == 0 else f"z$^{{({t})}}$ after {t} step(s) of Eq. (1)"
+        ax.set_title(f"{name}\nmean distance to nearest data latent {manifold_distance(flat, z_data).mean():.2f}")
+        ax.set_xlabel(f"PC 1 ({100 * pca.explained[0]:.0f}% of data variance)")
+    axes[0].set_ylabel(f"PC 2 ({100 * pca.explained[1]:.0f}%)")
+    h, l = axes[-1].get_legend_handles_labels()
+    fig.legend(h, l, loc="lower center", ncol=len(l), markerscale=2, bbox_to_anchor=(0.5, 0.0))
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
+    return fig
+
+
+def plot_landscape(plan, cfg, env: int = 0, ax=None, title: str | None = None, lam_true=None, legend=True):
+    """Paper Fig. 3 (right, bottom row): final energy against lambda for all B candidates of env ``env``
+    of a ``Plan``; the top-K circled, the chosen plan a star; top axis: lambda in env steps."""
+    ax = ax or plt.subplots(figsize=(5.5, 4))[1]
+    lam, en = plan.lam[env].numpy(), plan.energy[env].numpy()
+    top, ch = plan.top_k[env].numpy(), int(plan.chosen[env])
+    ax.scatter(lam, en, s=10, c="tab:blue", alpha=0.45, label=f"all {len(lam)} candidates")
+    lo_e, q98 = en.min(), np.quantile(en, 0.98)
+    if en.max() > q98 + 0.5 * (q98 - lo_e):                  # a few far outliers: keep the low end readable
+        ax.set_ylim(lo_e - 0.05 * (q98 - lo_e), q98 + 0.15 * (q98 - lo_e))
+    ax.scatter(lam[top], en[top], s=40, facecolor="none", edgecolor="tab:orange", lw=1.8, label=f"top-{len(top)}")
+    ax.scatter(lam[ch], en[ch], s=200, marker="*", c="tab:red", edgecolor="k", zorder=5, label="chosen")
+    if lam_true is not None:
+        ax.axvline(float(np.clip(lam_true, 0, 1)), ls="--", c="k", lw=1, label="λ of the demonstrator's time to goal")
+    ax.set(xlim=(-0.02, 1.02), xlabel="λ (normalised time-to-reach)", ylabel="final energy E (a.u.)")
+    sec = ax.secondary_xaxis("top", functions=(lambda l: lambda_to_steps(l, cfg), lambda st: steps_to_lambda(st, cfg)))
+    sec.set_xlabel("goal distance in training (env steps)")
+    if title:
+        ax.set_title(title)
+    if legend:
+        ax.legend(fontsize=8)
+    return ax
+
+
+def landscape_sweep(planner, states: States, segment: dict, n_starts: int = 5):
+    """Plans from ``n_starts`` rows along ``segment`` towards its fixed goal, in ONE batched call (E = starts).
+
+    Returns ``(plan, starts (E,) rows, steps_left (E,))`` (steps the demonstrator still needed).
+    """
+    from .planner import pad_past
+
+    s, P = planner.model.cfg.stride, planner.model.cfg.max_past
+    starts = np.unique(np.round(np.linspace(segment["t_first"], max(segment["t_first"], segment["t_arrive"] - s),
+                                            n_starts)).astype(int))
+    first = int(states.bounds[segment["episode"], 0])
+    pasts = torch.cat([pad_past(torch.as_tensor(past_window(states.obs, int(t), s, P, first))[None], P)
+                       for t in starts])                                                   # (E, P_max, S)
+    goal = torch.as_tensor(states.obs[segment["t_goal"]])[None].expand(len(starts), -1)   # (E, S)
+    return planner.plan(pasts, goal, record=False), starts, segment["t_arrive"] - starts
+
+
+def plot_landscape_sweep(plan, cfg, steps_left):
+    """One landscape per start (fixed goal), then the top-K and chosen lambda against the steps left."""
+    E = len(steps_left)
+    fig, axes = plt.subplots(1, E + 1, figsize=(3.9 * (E + 1), 4.2))
+    for i, ax in enumerate(axes[:-1]):
+        plot_landscape(plan, cfg, env=i, ax=ax, lam_true=float(steps_to_lambda(steps_left[i], cfg)),
+                       title=f"{steps_left[i]} env steps to the goal", legend=(i == 0))
+    ax, d = axes[-1], np.asarray(steps_left)
+    lam = plan.lam.numpy()
+    top_lam = np.take_along_axis(lam, plan.top_k.numpy(), 1)                               # (E, K)
+    ax.plot(np.repeat(d, top_lam.shape[1]), top_lam.reshape(-1), "o", mfc="none", c="tab:orange", label="top-K λ")
+    ax.plot(d, lam[np.arange(E), plan.chosen.numpy()], "*-", c="tab:red", ms=13, mec="k", label="chosen λ")
+    dd = np.linspace(0, max(d.max(), 1), 100)
+    ax.plot(dd, np.clip(steps_to_lambda(dd, cfg), 0, 1), "--", c="k", label="λ matching the steps left")
+    ax.set(xlabel="env steps the demonstrator still needed", ylabel="λ", ylim=(-0.05, 1.05),
+           title="λ as the goal comes nearer")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+# ----------------------------------------------------------------------------------------------
+# Notebook 05: inverse dynamics and the closed loop
+# ----------------------------------------------------------------------------------------------
+@torch.no_grad()
+def idm_check(planner, states: States) -> dict:
+    """a = g(z_t, z_{t+s}) on encoded held-out pairs against the s actions the dataset took after s_t (Sec. 4.5).
+
+    Returns per-dimension ``mse``, ``var`` (the MSE of always predicting the mean action), ``r2``,
+    and ``rows``, ``pred``, ``true`` (M, s, A) for plotting.
+    """
+    s = planner.model.cfg.stride
+    z = torch.as_tensor(encode(planner, states.obs)).to(planner.device)                   # (N, D)
+    rows = np.concatenate([np.arange(a, b - s) for a, b in states.bounds])                 # t and t+s in one episode
+    pred = planner.idm(z[rows], z[rows + s]).clamp(-1, 1).cpu().numpy()                   # (M, s, A)
+    true = states.actions[rows[:, None] + np.arange(s)[None]]                             # (M, s, A)
+    mse = ((pred - true) ** 2).reshape(-1, true.shape[-1]).mean(0)
+    var = true.reshape(-1, true.shape[-1]).var(0)
+    return dict(rows=rows, pred=pred, true=true, mse=mse, var=var, r2=1 - mse / np.maximum(var, 1e-12), stride=s)
+
+
+def plot_idm(check: dict, length: int = 120):
+    """Dataset actions against g's decoding over the first ``length`` env steps of the first episode."""
+    s, rows = check["stride"], check["rows"]
+    k = np.flatnonzero((rows < rows[0] + length) & ((rows - rows[0]) % s == 0))           # back-to-back pairs
+    t = (rows[k][:, None] + np.arange(s)[None]).reshape(-1)                                # (M * s,)
+    pred, true = check["pred"][k].reshape(len(t), -1), check["true"][k].reshape(len(t), -1)
+    fig, axes = plt.subplots(len(ACTION_NAMES), 1, figsize=(10, 7), sharex=True)
+    for i, ax in enumerate(axes):
+        ax.plot(t, true[:, i], c="k", lw=1.2, label="dataset action")
+        ax.plot(t, pred[:, i], c="tab:red", lw=1.2, alpha=0.8, label="g(z$_t$, z$_{t+s}$)")
+        ax.set(ylabel=f"{ACTION_NAMES[i]}\n(R² {check['r2'][i]:.2f})", ylim=(-1.1, 1.1))
+    axes[0].legend(loc="upper right", ncol=2)
+    axes[0].set_title("inverse dynamics on held-out dataset transitions (actions in [-1, 1])")
+    axes[-1].set_xlabel("dataset row (env step)")
+    fig.tight_layout()
+    return fig
+
+
+def plot_decoded_plan(actions: np.ndarray, executed: int, stride: int, ax=None):
+    """The actions g decodes along a whole plan (H*s, A); only the first ``executed`` are run."""
+    ax = ax or plt.subplots(figsize=(10, 3.6))[1]
+    for i, name in enumerate(ACTION_NAMES):
+        ax.plot(actions[:, i], lw=1.4, label=name)
+    ax.axvspan(-0.5, executed - 0.5, color="gold", alpha=0.35, label=f"executed before replanning (N·s = {executed})")
+    for k in range(0, len(actions) + 1, stride):
+        ax.axvline(k - 0.5, c="0.85", lw=0.6, zorder=0)
+    ax.set(xlim=(-0.5, len(actions) - 0.5), ylim=(-1.05, 1.05), ylabel="action ([-1, 1])",
+           xlabel="env step of the plan (thin lines: one planned latent every s steps)",
+           title="g decodes every planned transition; the agent runs only the first N of them")
+    ax.legend(ncol=3, fontsize=8, loc="lower right")
+    return ax
+
+
+def plot_lambda_over_episode(plan_steps, lam_chosen, length: int, cfg, success: bool, ax=None):
+    """Paper Fig. 3 (left): the chosen lambda of each planning call against the env steps that remained
+    until the episode ended, beside the lambda that many steps would mean in training."""
+    ax = ax or plt.subplots(figsize=(8, 4))[1]
+    left = length - np.asarray(plan_steps)
+    ax.plot(left, lam_chosen, "o-", c="tab:red", ms=4, lw=1.2, label="chosen λ at each planning call")
+    dd = np.linspace(0, max(left.max(), 1), 100)
+    ax.plot(dd, np.clip(steps_to_lambda(dd, cfg), 0, 1), "--", c="k", label="λ matching the steps left (clipped)")
+    ax.invert_xaxis()                                                                      # time runs left to right
+    ax.set(xlabel="env steps left until the episode ended", ylabel="λ", ylim=(-0.03, 1.03),
+           title=f"one episode: {'success' if success else 'failure'} after {length} steps")
+    ax.legend(fontsize=8)
+    return ax
+
+
+# ----------------------------------------------------------------------------------------------
+# Results: success per task (Tables 1, 2) and episode lengths (Table 3, Fig. 5)
+# ----------------------------------------------------------------------------------------------
+def wilson(k: int, n: int, z: float = 1.96) -> tuple:
+    """Wilson 95% interval of a success rate k/n -> (low, high)."""
+    if n == 0:
+        return 0.0, 1.0
+    p = k / n
+    c, h = (p + z * z / (2 * n)) / (1 + z * z / n), z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return max(0.0, c - h), min(1.0, c + h)
+
+
+def plot_success_bars(results: dict, ax=None):
+    """Per-task and overall success of each ``{label: result}`` (evaluate's dict) with Wilson 95%
+    intervals; the paper's PaD (Tables 1, 2) as diamonds."""
+    ax = ax or plt.subplots(figsize=(10, 4.2))[1]
+    x, width = np.arange(len(TASK_IDS) + 1), 0.8 / max(len(results), 1)
+    for i, (label, res) in enumerate(results.items()):
+        kind = kind_of(res["env"])
+        counts = [(sum(e["success"] for e in t["episodes"]), len(t["episodes"])) for t in res["per_task"].values()]
+        counts.append(tuple(map(sum, zip(*counts))))                                       # overall: pooled
+        rate = np.array([k / n for k, n in counts])
+        ci = np.array([wilson(k, n) for k, n in counts])                                   # (6, 2)
+        pos = x[[*(TASK_IDS.index(int(t)) for t in res["per_task"]), -1]] + (i - (len(results) - 1) / 2) * width
+        ax.bar(pos, 100 * rate, width, color=COLORS[kind], alpha=1.0 if i % 2 == 0 else 0.55, label=label,
+               yerr=100 * np.abs(np.stack([rate - ci[:, 0], ci[:, 1] - rate])), capsize=3)
+        ax.plot(x + (i - (len(results) - 1) / 2) * width, PAPER_PAD[kind][:, 0], "D", c="k", ms=6,
+                label="PaD paper (8 seeds, published)" if i == 0 else None)
+    ax.set_xticks(x, [f"task {k}" for k in TASK_IDS] + ["overall"])
+    ax.set(ylabel="success rate (%)", ylim=(0, 105), title="closed-loop success per task (bars: Wilson 95% intervals)")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    return ax
+
+
+def plot_episode_lengths(results: dict, ax=None):
+    """Paper Fig. 5: lengths of successful episodes, tasks pooled, ``{kind: result}``; dashed: Table 3 means."""
+    ax = ax or plt.subplots(figsize=(7, 4))[1]
+    for kind, res in results.items():
+        lengths = [l for t in res["per_task"].values() for l in t["lengths_success"]]
+        ax.hist(lengths, bins=np.arange(0, 205, 10), color=COLORS[kind], alpha=0.5,
+                label=f"ours, {kind} ({len(lengths)} successes)")
+        ax.axvline(PAPER_STEPS[kind][-1, 0], ls="--", c=COLORS[kind], lw=1.5, label=f"PaD-{kind} paper mean")
+    ax.set(xlim=(0, 200), xlabel="episode length (env steps, successful episodes)", ylabel="episodes",
+           title="episode-length distributions (paper Fig. 5)")
+    ax.legend(fontsize=8)
+    return ax
+
+
+# ----------------------------------------------------------------------------------------------
+# make figures: the README's PNGs
+# ----------------------------------------------------------------------------------------------
+def _result(data: Path, kind: str, seed: int = 0) -> dict | None:
+    path = data / "results" / f"{kind}-evalseed{seed}.json"
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def fig_success(data: Path):
+    results = {f"ours, {k}, eval seed 0": r for k in KINDS if (r := _result(data, k)) is not None}
     if not results:
-        return None, "no data/results/pad_cpu_cube-single-*.json yet"
+        return None, f"no {data}/results/*-evalseed0.json"
     fig, ax = plt.subplots(figsize=(11, 4.2))
-    an.plot_success_bars(results, ax=ax)
+    plot_success_bars(results, ax=ax)
     fig.tight_layout()
     return fig, ", ".join(results)
 
 
-def fig_success_vs_time():
-    import matplotlib.pyplot as plt
-
-    n = sum(len(an.protocol_runs(k)) for k in an.KINDS)
-    if not n:
-        return None, "no full-protocol data/results/pad_cpu_cube-single-*.json yet"
-    fig, ax = plt.subplots(figsize=(10.5, 4.5))
-    an.plot_success_vs_training_time(ax=ax)
-    fig.tight_layout()
-    return fig, f"{n} full-protocol result(s)"
-
-
-def fig_lengths():
-    import matplotlib.pyplot as plt
-
-    play, noisy = (an.load_result(an.main_name(k)) for k in an.KINDS)
-    if play is None and noisy is None:
-        return None, "no data/results/pad_cpu_cube-single-*.json yet"
+def fig_lengths(data: Path):
+    results = {k: r for k in KINDS if (r := _result(data, k)) is not None}
+    if not results:
+        return None, f"no {data}/results/*-evalseed0.json"
     fig, ax = plt.subplots(figsize=(7, 4))
-    an.plot_episode_lengths(play, noisy, ax=ax)
+    plot_episode_lengths(results, ax=ax)
     fig.tight_layout()
     return fig, "successful episode lengths"
 
 
-def fig_replan():
-    files = [p for k in an.KINDS for p in an.RESULTS_DIR.glob(f"ablation_N*_{k}.json")]
-    if not files:
-        return None, "no data/results/ablation_N*_{play,noisy}.json yet"
-    return an.plot_replan_sweep(), f"{len(files)} ablation file(s)"
+def fig_training_curves(data: Path):
+    from .plots import plot_training_logs, read_log
+
+    logs = {k: read_log(p) for k in KINDS if (p := data / "checkpoints" / f"pad_cpu_cube-single-{k}.log.jsonl").exists()}
+    logs = {k: v for k, v in logs.items() if v}
+    if not logs:
+        return None, f"no training log in {data}/checkpoints/"
+    return plot_training_logs(logs), f"logs of {', '.join(logs)}"
 
 
-def fig_rollout(task: int | None = None, seed: int = 0):
-    """One episode of the play checkpoint (noisy if play is missing), frames every 20 env steps."""
-    from .agent import Agent
+def record_episode(agent, env_name: str, task: int, seed: int, render_every: int = 20) -> dict:
+    """One closed-loop episode of a ``BatchAgent`` (E = 1): ``frames`` (goal | scene, every ``render_every``
+    steps and the last), and ``plan_steps``, ``lam`` (the chosen lambda) of every planning call."""
+    from .envs import make_eval_env
+    from .video import side_by_side
+
+    env = make_eval_env(env_name, render=True)
+    obs, info = env.reset(seed=seed, options=dict(task_id=task, render_goal=True))
+    goal_frame, out = info["goal_rendered"], dict(frames={}, plan_steps=[], lam=[])
+    agent.reset(info["goal"][None])
+    t, done = 0, False
+    while not done:
+        if t % render_every == 0:
+            out["frames"][t] = side_by_side(goal_frame, env.render())
+        action = agent.act(obs[None])[0]
+        if agent.replanned:                                                                # a new plan at this step
+            plan = agent.last_plan
+            out["plan_steps"].append(t)
+            out["lam"].append(float(plan.lam[0, plan.chosen[0]]))
+        obs, _, terminated, truncated, info = env.step(action)
+        t, done = t + 1, terminated or truncated
+    out["frames"][t] = side_by_side(goal_frame, env.render())
+    env.close()
+    return dict(out, length=t, success=bool(info["success"]))
+
+
+def fig_rollout(data: Path, task: int | None = None, seed: int = 0):
+    """One filmed episode of the play checkpoint: a strip of frames, and the lambda of each planning call."""
+    from .agent import load_batch_agent
+    from .checkpoint import load_raw
     from .evaluate import episode_seed
 
-    kind = next((k for k in an.KINDS if an.checkpoint_path(k).exists()), None)
-    if kind is None:
-        return None, "no shipped checkpoint in data/checkpoints/"
-    res = an.load_result(an.main_name(kind))
-    if task is None:  # the task with the best measured success (task 1 when nothing is measured), said so below
-        task = max(res["per_task"], key=lambda k: res["per_task"][k]["success_rate"]) if res else 1
-    task = int(task)
-    from .checkpoint import load_raw
+    path = data / "checkpoints" / "pad_cpu_cube-single-play.pt"
+    if not path.exists():
+        return None, f"no {path}"
+    res = _result(data, "play")
+    if task is None:  # the task with the best measured success
+        task = int(max(res["per_task"], key=lambda k: res["per_task"][k]["success_rate"])) if res else 1
+    agent = load_batch_agent(path, seed=seed)
+    ep = record_episode(agent, "cube-single-play-v0", task, episode_seed(seed, task, 0))
+    steps = sorted(ep["frames"])
+    steps = [steps[i] for i in np.unique(np.linspace(0, len(steps) - 1, 6).round().astype(int))]
+    strip, axes = plt.subplots(1, len(steps), figsize=(3.4 * len(steps), 2.0))
+    for ax, t in zip(axes, steps):
+        ax.imshow(ep["frames"][t])
+        ax.set_title(f"step {t}", fontsize=9)
+        ax.axis("off")
+    pc, outcome = agent.planner.cfg, f"{'success' if ep['success'] else 'failure'} after {ep['length']} steps"
+    strip.suptitle(f"PaD-play ({load_raw(path)['step']:,} updates; B = {pc.num_candidates}, T = {pc.refine_steps}), "
+                   f"task {task}, goal left, scene right: {outcome}", fontsize=10)
+    strip.tight_layout()
+    ax = plot_lambda_over_episode(ep["plan_steps"], ep["lam"], ep["length"], agent.planner.model.cfg, ep["success"])
+    ax.set_title(f"PaD-play, task {task} ({outcome}): the chosen λ of each planning call (paper Fig. 3, left)")
+    lam = ax.figure
+    return {"rollout_strip.png": strip, "lambda_over_episode.png": lam}, f"task {task}, {outcome}"
 
-    step = load_raw(an.checkpoint_path(kind)).get("step")
-    settings = {k: v for k, v in (res or {}).get("planner", {}).items()
-                if k in ("num_candidates", "top_k", "refine_steps", "replan_every")}  # as the result was measured
-    agent = Agent.from_checkpoint(an.checkpoint_path(kind), seed=seed, **settings)
-    tr = an.trace_episode(agent, an.dataset_name(kind), task, episode_seed(seed, task, 0), render_every=20)
-    why = "best measured task" if res else "no result yet to choose a task by"
-    title = (f"PaD-{kind} (CPU preset, {step} updates, B = {agent.planner.cfg.num_candidates}), task {task} ({why}): one episode, "
-             f"{'success' if tr.success else 'failure'} after {tr.length} steps")
-    strip = an.image_strip(tr, n=6, title=title)
-    lam = an.plot_lambda_trace(tr, agent.planner.model.cfg).figure
-    return {"rollout_strip.png": strip, "lambda_over_episode.png": lam}, title
+
+FIGURES = {"success_per_task.png": fig_success, "training_curves.png": fig_training_curves,
+           "episode_lengths.png": fig_lengths, "rollout_strip.png": fig_rollout}  # the last also draws
+# lambda_over_episode.png, from the same episode
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m pad_mini.figures", description=__doc__.split("\n")[0])
-    ap.add_argument("--out", type=Path, default=an.ROOT / "data" / "figures")
-    ap.add_argument("--no-rollout", action="store_true", help="skip the rendered rollout strip")
-    ap.add_argument("--task", type=int, default=None, help="task of the rollout strip (default: best measured)")
+    ap.add_argument("--data", type=Path, default=Path("data"), help="the data folder (default: ./data)")
+    ap.add_argument("--out", type=Path, default=None, help="where the PNGs go (default: DATA/figures)")
+    ap.add_argument("--no-rollout", action="store_true", help="skip the rendered rollout (about a minute)")
+    ap.add_argument("--task", type=int, default=None, help="task of the rollout (default: best measured)")
     args = ap.parse_args(argv)
-
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    an.style()
-    makers = [("training_curves.png", fig_training_curves), ("success_per_task.png", fig_success),
-              ("success_vs_training_time.png", fig_success_vs_time),
-              ("episode_lengths.png", fig_lengths), ("replanning_interval.png", fig_replan)]
-    if not args.no_rollout:
-        makers.append(("rollout_strip.png", lambda: fig_rollout(args.task)))
-    args.out.mkdir(parents=True, exist_ok=True)
+    out = args.out or args.data / "figures"
+    plt.switch_backend("Agg")
+    style()
+    out.mkdir(parents=True, exist_ok=True)
     written = 0
-    for name, make in makers:
-        figs, note = make()
+    for name, make in FIGURES.items():
+        if name == "rollout_strip.png" and args.no_rollout:
+            continue
+        figs, note = make(args.data, args.task) if name == "rollout_strip.png" else make(args.data)
         if figs is None:
             print(f"skipped {name}: {note}")
             continue
         for fname, fig in (figs.items() if isinstance(figs, dict) else [(name, figs)]):
-            path = args.out / fname
-            fig.savefig(path, dpi=110, bbox_inches="tight")
+            fig.savefig(out / fname, dpi=110, bbox_inches="tight")
             plt.close(fig)
             written += 1
-            print(f"wrote {path} ({note})")
-    print(f"{written} figure(s) written to {args.out}")
+            print(f"wrote {out / fname} ({note})")
+    print(f"{written} figure(s) written to {out}")
     return 0
 
 

@@ -14,5 +14,8 @@ OBS_LAYOUT = {
     "gripper_contact": slice(18, 19), "cube_xyz": slice(19, 22), "cube_quat": slice(22, 26),
     "cube_yaw_cos_sin": slice(26, 28),
 }
-ARM_DIMS = slice(0, 19)   # everything about the robot
+ARM_DIMS = slice(0, 19)    # everything about the robot
 CUBE_DIMS = slice(19, 28)  # everything about the cube: what success is judged on
+CUBE_XYZ = OBS_LAYOUT["cube_xyz"]
+EFFECTOR_XYZ = OBS_LAYOUT["effector_xyz"]
+CONTACT = OBS_LAYOUT["gripper_contact"].start

@@ -59,7 +59,6 @@ class CausalSelfAttention(nn.Module):
 
     def __init__(self, width: int, n_heads: int):
         super().__init__()
-        assert width % n_heads == 0, "width must be divisible by n_heads"
         self.n_heads = n_heads
         self.qkv = nn.Linear(width, 3 * width)
         self.out = nn.Linear(width, width)
@@ -186,19 +185,15 @@ class PaD(nn.Module):
 class InverseDynamics(nn.Module):
     """g_psi(z_t, z_{t+1}) -> the s actions between two latents (Sec. 4.5): MLP, 2 hidden layers.
 
-    Trained on its own (detached latents): no gradient from it reaches f, E or p. With
-    ``cfg.idm_gap = k > 1`` (a cpu-preset option, not the paper's) its second input is the latent k
-    planned transitions ahead, z_{t+k}, and it still returns the s actions right after z_t.
+    Trained on its own (detached latents): no gradient from it reaches f, E or p.
     """
 
     def __init__(self, cfg: ModelConfig):
         super().__init__()
-        if cfg.idm_gap < 1 or cfg.idm_gap > cfg.horizon:
-            raise ValueError(f"idm_gap must be in [1, horizon={cfg.horizon}], not {cfg.idm_gap}")
-        self.stride, self.action_dim, self.gap = cfg.stride, cfg.action_dim, cfg.idm_gap
+        self.stride, self.action_dim = cfg.stride, cfg.action_dim
         self.net = mlp([2 * cfg.latent_dim, cfg.idm_hidden, cfg.idm_hidden, cfg.stride * cfg.action_dim])
 
     def forward(self, z_t: torch.Tensor, z_next: torch.Tensor) -> torch.Tensor:
-        """z_t (..., D), z_{t+gap} (..., D) -> the s actions after z_t (..., s, A)."""
+        """z_t (..., D), z_{t+1} (..., D) -> the s actions after z_t (..., s, A)."""
         out = self.net(torch.cat([z_t, z_next], dim=-1))
         return out.view(*out.shape[:-1], self.stride, self.action_dim)

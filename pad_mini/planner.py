@@ -5,6 +5,7 @@ every environment at once (``E * B`` trajectories refined together).
 """
 from __future__ import annotations
 
+from contextlib import nullcontext
 from dataclasses import dataclass
 
 import torch
@@ -13,7 +14,6 @@ from .config import PlanConfig
 from .model import PaD, InverseDynamics
 from .normalize import Normalizer
 from .refine import refine
-from .relabel import mix_noise
 
 
 @dataclass
@@ -47,21 +47,23 @@ class Planner:
     """Alg. 2 with the trained f, E, p and the inverse dynamics g."""
 
     def __init__(self, model: PaD, idm: InverseDynamics, norm: Normalizer, plan_cfg: PlanConfig,
-                 generator: torch.Generator | None = None):
+                 generator: torch.Generator | None = None, bf16: bool = False):
         self.model, self.idm, self.norm, self.cfg = model, idm, norm, plan_cfg
         self.device = next(model.parameters()).device
         self.gen = generator or torch.Generator(device="cpu").manual_seed(0)
+        self.bf16 = bf16  # refine and score candidates under bfloat16 autocast (matmuls ~2x faster on a CPU with AVX512-BF16)
 
-    def plan(self, past_obs: torch.Tensor, goal_obs: torch.Tensor, record: bool = True,
-             warm: torch.Tensor | None = None) -> Plan:
+    def precision(self):
+        """The autocast context planning runs in: bfloat16 if asked, else none (float32)."""
+        return torch.autocast(self.device.type, dtype=torch.bfloat16) if self.bf16 else nullcontext()
+
+    def plan(self, past_obs: torch.Tensor, goal_obs: torch.Tensor, record: bool = True) -> Plan:
         """past_obs (E, P, S) raw strided past states ending with the current one; goal_obs (E, S).
 
         ``record=False`` keeps only the first and last latents (cheaper in closed loop).
-        ``warm`` (E, H, D): each env's previous plan, already shifted to start now (``shift_plan``),
-        or NaN rows where an env has none; used only when ``cfg.warm_start`` > 0.
         """
         mc, pc = self.model.cfg, self.cfg
-        E, B, K = past_obs.shape[0], pc.num_candidates, min(pc.top_k, pc.num_candidates)
+        E, B, K = past_obs.shape[0], pc.num_candidates, pc.top_k
         H, D = mc.horizon, mc.latent_dim
         dev = self.device
         with torch.no_grad():
@@ -71,15 +73,15 @@ class Planner:
         goal_b = goal.repeat_interleave(B, dim=0)                                          # (E*B, S)
         z0 = torch.randn(E * B, H, D, generator=self.gen).to(dev)                          # Alg. 2, line 2
         lam = torch.rand(E * B, generator=self.gen).to(dev)                                # Alg. 2, line 3
-        if pc.warm_start and warm is not None:
-            z0 = self.warm_init(z0.view(E, B, H, D), warm.to(dev)).view(E * B, H, D)
-        ref = refine(self.model, z0, z_past_b, goal_b, lam, pc.refine_steps, create_graph=False)  # lines 4-8
-        zT = ref.latents[-1]                                                               # (E*B, H, D)
+        with self.precision():
+            ref = refine(self.model, z0, z_past_b, goal_b, lam, pc.refine_steps, create_graph=False)  # lines 4-8
+            with torch.no_grad():
+                energy = self.model.energy(ref.latents[-1], z_past_b, goal_b, lam).float().view(E, B)  # line 9
+        zT = ref.latents[-1].float()                                                       # (E*B, H, D)
         with torch.no_grad():
-            energy = self.model.energy(zT, z_past_b, goal_b, lam).view(E, B)               # Alg. 2, line 9
             lam_eb = lam.view(E, B)
             top = torch.topk(-energy, K, dim=1).indices                                    # (E, K) line 10
-            logits = -pc.lambda_scale * lam_eb.gather(1, top)                              # (E, K) line 11
+            logits = -lam_eb.gather(1, top)                                                # (E, K) line 11
             pick = torch.multinomial(torch.softmax(logits, dim=1).cpu(), 1, generator=self.gen).squeeze(1)
             chosen = top.gather(1, pick.to(dev)[:, None]).squeeze(1)                       # (E,)
             z_all = zT.view(E, B, H, D)
@@ -87,40 +89,11 @@ class Planner:
             actions = self.decode(z_past[:, -1], z_plan, pc.replan_every)                  # (E, N*s, A)
         keep = ref.latents if record else [ref.latents[0], ref.latents[-1]]
         return Plan(chosen.cpu(), z_plan.cpu(), actions.cpu(), lam_eb.cpu(), energy.cpu(), top.cpu(),
-                    [z.view(E, B, H, D).cpu() for z in keep], z_past.cpu())
-
-    def warm_init(self, z0: torch.Tensor, warm: torch.Tensor) -> torch.Tensor:
-        """Start the first ``warm_start`` candidates of each env from its previous plan (a deviation).
-
-        z0 (E, B, H, D) noise, warm (E, H, D) shifted previous plans (NaN: none) -> (E, B, H, D).
-        Each warm candidate is the previous plan corrupted as a training window is (Sec. 4.3:
-        sqrt(beta) z + sqrt(1 - beta) eps, beta ~ U(0, 1)), so refinement starts inside the
-        distribution it was trained on; the other candidates stay pure noise (Alg. 2, line 2).
-        """
-        W = min(self.cfg.warm_start, z0.shape[1])
-        has = ~torch.isnan(warm).flatten(1).any(1)                                         # (E,)
-        if W == 0 or not has.any():
-            return z0
-        beta = torch.rand(z0.shape[0], W, 1, 1, generator=self.gen).to(z0)                # (E, W, 1, 1)
-        z_w = mix_noise(warm[:, None].nan_to_num(), beta, z0[:, :W])                      # (E, W, H, D)
-        z0 = z0.clone()
-        z0[has, :W] = z_w[has]
-        return z0
+                    [z.float().view(E, B, H, D).cpu() for z in keep], z_past.cpu())
 
     def decode(self, z_now: torch.Tensor, z_plan: torch.Tensor, n: int) -> torch.Tensor:
-        """Sec. 4.5: a = g(z_t, z_{t+1}) for the first ``n`` planned transitions -> (E, n*s, A) in [-1, 1].
-
-        With ``idm_gap = k``: a = g(z_t, z_{t+k}), the s actions after z_t read off the plan k ahead.
-        """
-        E, k = z_plan.shape[0], self.idm.gap
-        n = min(n, z_plan.shape[1] + 1 - k)
-        z = torch.cat([z_now[:, None], z_plan], dim=1)                                     # (E, H+1, D)
-        a = self.idm(z[:, :n], z[:, k:k + n])                                              # (E, n, s, A)
+        """Sec. 4.5: a = g(z_t, z_{t+1}) for the first ``n`` planned transitions -> (E, n*s, A) in [-1, 1]."""
+        E, n = z_plan.shape[0], min(n, z_plan.shape[1])
+        z = torch.cat([z_now[:, None], z_plan[:, :n]], dim=1)                              # (E, n+1, D)
+        a = self.idm(z[:, :-1], z[:, 1:])                                                  # (E, n, s, A)
         return a.reshape(E, -1, a.shape[-1]).clamp(-1.0, 1.0)
-
-
-def shift_plan(z_plan: torch.Tensor, n: int) -> torch.Tensor:
-    """A plan (E, H, D) advanced by the ``n`` transitions executed since: drop its first ``n``
-    latents and repeat its last one at the end -> (E, H, D), the warm start of the next call."""
-    n = min(n, z_plan.shape[1] - 1)
-    return torch.cat([z_plan[:, n:], z_plan[:, -1:].expand(-1, n, -1)], dim=1)

@@ -1,10 +1,16 @@
-"""One seeding call for python, numpy, torch and (optionally) an environment."""
+"""One seeding call for python, numpy, torch and (optionally) an environment, and derived seeds."""
 from __future__ import annotations
 
 import random
 
 import numpy as np
 import torch
+
+
+def derive_seed(*keys: int) -> int:
+    """A 32-bit seed determined by ``keys`` alone (numpy's ``SeedSequence``): the seed of one data
+    episode is ``derive_seed(seed, episode)``, whichever worker runs it."""
+    return int(np.random.SeedSequence(list(keys)).generate_state(1)[0])
 
 
 def seed_everything(seed: int, env=None) -> np.random.Generator:

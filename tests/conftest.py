@@ -11,11 +11,11 @@ from pad_mini.config import preset
 @pytest.fixture(scope="session")
 def small_dataset(tmp_path_factory):
     """6 play episodes of 400 rows, written with the real generator (``pad_mini.data``)."""
-    from pad_mini.data import generate, save_atomic
+    from pad_mini.data import generate, save_npz
 
     path = tmp_path_factory.mktemp("data") / "cube-single-play-v0.npz"
     arrays, _ = generate("play", episodes=6, seed=0, rows=400, progress=False)
-    save_atomic(path, arrays)
+    save_npz(path, arrays)
     return path
 
 

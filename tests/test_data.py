@@ -62,9 +62,6 @@ def test_cli_writes_train_and_val_atomically_and_never_overwrites(tmp_path, caps
     assert ds["observations"].shape == (300, 28) and "valids" in ds
     assert len(data.load(val)["observations"]) == 30
     assert data.episode_bounds(ds).shape == (10, 2)
-    only = tmp_path / "only" / out.name                 # --val-only: the same validation file, alone
-    assert data.main(args[:-1] + [str(only), "--val-only"]) == 0
-    assert not only.exists() and data.val_path(only).read_bytes() == val.read_bytes()
 
 
 def test_fingerprint_names_the_transitions_and_the_cli_prints_it(tmp_path, capsys):

@@ -11,8 +11,9 @@ import time
 
 import numpy as np
 
-from pad_mini.data import episode_seed, generate
+from pad_mini.data import generate
 from pad_mini.envs import make_collection_env
+from pad_mini.seeding import derive_seed
 
 
 def bare_loop(episodes: int, rows: int) -> float:
@@ -22,7 +23,7 @@ def bare_loop(episodes: int, rows: int) -> float:
     env = make_collection_env(rows)
     t0 = time.perf_counter()
     for ep in range(episodes):
-        np.random.seed(episode_seed(0, ep))
+        np.random.seed(derive_seed(0, ep))
         oracle = CubePlanOracle(env=env, noise=0.1, noise_smoothing=0.5)
         ob, info = env.reset(seed=ep)
         oracle.reset(ob, info)

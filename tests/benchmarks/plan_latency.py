@@ -1,66 +1,89 @@
-"""Benchmark planning (Alg. 2) and the evaluator (not a test).
+"""Benchmark one planning call (Alg. 2) of the shipped checkpoints at their stored settings (not a test).
 
-    .venv/bin/python tests/benchmarks/plan_latency.py [--checkpoint data/checkpoints/pad_cpu_cube-single-play.pt]
+    .venv/bin/python tests/benchmarks/plan_latency.py [--checkpoints A.pt B.pt] [--compile]
 
-Prints one planning call's latency for B = 768, 256, 64 candidates and each
-preset (untrained weights: latency does not depend on them), then the
-evaluator's environment steps per second with 1 environment and with 10 side
-by side (one batched planning call for all of them), on a checkpoint.
+For each checkpoint, in one run (so the ratios hold on a shared machine):
+- ms per environment of one batched call for 10 environments (the evaluator's batch), float32
+  eager (the old path) against bfloat16 autocast (``Planner.bf16``), and with ``--compile`` against
+  ``torch.compile`` of the energy (compile time printed separately: it is paid once per process);
+- whether the two paths choose the same plan on fixed inputs (same generator state);
+- one ``Agent.act`` planning call for one environment with 1 torch thread and with torch's default
+  threads, side by side (two threads wait on each other when the other core is busy).
 """
 import argparse
 import time
 
+import numpy as np
 import torch
 
-from pad_mini.agent import BatchAgent, load_batch_agent
-from pad_mini.config import preset
-from pad_mini.evaluate import run_episodes
-from pad_mini.model import InverseDynamics, PaD
-from pad_mini.normalize import Normalizer
-from pad_mini.planner import Planner
+from pad_mini.agent import load_batch_agent
+
+SHIPPED = ["data/checkpoints/pad_cpu_cube-single-play.pt", "data/checkpoints/pad_cpu_cube-single-noisy.pt"]
+E = 10  # environments per batched call (evaluate.PROTOCOL_BATCH)
 
 
-def plan_ms(name: str, B: int, reps: int = 5) -> float:
-    cfg = preset(name)
-    m = cfg.model
-    model, idm = PaD(cfg).eval(), InverseDynamics(m).eval()
-    planner = Planner(model, idm, Normalizer(torch.zeros(m.obs_dim), torch.ones(m.obs_dim)),
-                      cfg.plan.__class__(**{**cfg.plan.__dict__, "num_candidates": B}))
-    past, goal = torch.randn(1, m.max_past, m.obs_dim), torch.randn(1, m.obs_dim)
-    planner.plan(past, goal, record=False)
+def inputs(m, seed: int = 0, envs: int = E):
+    g = torch.Generator().manual_seed(seed)
+    return torch.randn(envs, m.max_past, m.obs_dim, generator=g), torch.randn(envs, m.obs_dim, generator=g)
+
+
+def seconds_per_call(planner, past, goal, reps: int) -> float:
+    planner.plan(past, goal, record=False)                      # warm-up
     t0 = time.perf_counter()
     for _ in range(reps):
         planner.plan(past, goal, record=False)
-    return 1000 * (time.perf_counter() - t0) / reps
+    return (time.perf_counter() - t0) / reps
 
 
-def env_steps_per_s(path, n_envs: int, episodes: int, steps: int) -> float:
-    agent: BatchAgent = load_batch_agent(path, seed=0)
-    t0 = time.perf_counter()
-    total = 0
-    for start in range(0, episodes, n_envs):
-        recs, _ = run_episodes(agent, "cube-single-play-v0", 1, list(range(start, min(start + n_envs, episodes))),
-                               max_steps=steps)
-        total += sum(r["length"] for r in recs)
-    return total / (time.perf_counter() - t0)
+def same_plans(a, b, past, goal) -> tuple[float, float]:
+    """Fraction of envs whose chosen candidate agrees, and the largest first-action difference."""
+    a.gen.manual_seed(1)
+    b.gen.manual_seed(1)
+    pa, pb = a.plan(past, goal, record=False), b.plan(past, goal, record=False)
+    return float((pa.chosen == pb.chosen).float().mean()), float((pa.actions - pb.actions).abs().max())
 
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--presets", nargs="+", default=["cpu", "paper"])
-    ap.add_argument("--checkpoint", default="data/checkpoints/pad_cpu_cube-single-play.pt")
-    ap.add_argument("--threads", type=int, default=None)
+    ap.add_argument("--checkpoints", nargs="+", default=SHIPPED)
+    ap.add_argument("--reps", type=int, default=3)
+    ap.add_argument("--compile", action="store_true", help="also time torch.compile of the energy")
     a = ap.parse_args()
-    if a.threads:
-        torch.set_num_threads(a.threads)
-    print(f"torch threads: {torch.get_num_threads()}")
-    for name in a.presets:
-        for B in (768, 256, 64):
-            print(f"{name:6s} B={B:4d}: {plan_ms(name, B, reps=2 if name == 'paper' else 5):8.1f} ms per planning call")
-    one = env_steps_per_s(a.checkpoint, 1, 2, 40)
-    ten = env_steps_per_s(a.checkpoint, 10, 10, 40)
-    print(f"evaluator: {one:.1f} env steps/s with 1 env, {ten:.1f} with 10 side by side ({ten / one:.2f}x)")
+    default_threads = torch.get_num_threads()
+    for path in a.checkpoints:
+        torch.set_num_threads(1)
+        old = load_batch_agent(path, threads=1).planner
+        new = load_batch_agent(path, threads=1, bf16=True).planner
+        c = old.cfg
+        print(f"{path}: B={c.num_candidates} K={c.top_k} T={c.refine_steps} N={c.replan_every}, one torch thread")
+        past, goal = inputs(old.model.cfg)
+        t_old = seconds_per_call(old, past, goal, a.reps)
+        t_new = seconds_per_call(new, past, goal, a.reps)
+        print(f"  batched call, per env: float32 {1000 * t_old / E:.0f} ms, bfloat16 {1000 * t_new / E:.0f} ms "
+              f"({t_old / t_new:.2f}x)")
+        agree, dmax = same_plans(old, new, past, goal)
+        print(f"  bfloat16 against float32 on fixed inputs: same chosen candidate in {agree:.0%} of {E} envs, "
+              f"largest first-action difference {dmax:.3f}")
+        if a.compile:
+            comp = load_batch_agent(path, threads=1).planner
+            comp.model.energy.compile(dynamic=False)
+            t0 = time.perf_counter()
+            comp.plan(past, goal, record=False)
+            t_compile = time.perf_counter() - t0
+            t_c = seconds_per_call(comp, past, goal, a.reps)
+            agree_c, dmax_c = same_plans(old, comp, past, goal)
+            print(f"  torch.compile (float32): {1000 * t_c / E:.0f} ms per env ({t_old / t_c:.2f}x), compile "
+                  f"{t_compile:.0f} s once per process; same plan in {agree_c:.0%}, max action diff {dmax_c:.1e}")
+        one_past, one_goal = inputs(old.model.cfg, envs=1)
+        times = {}
+        for threads in (1, default_threads):
+            torch.set_num_threads(threads)
+            times[threads] = seconds_per_call(old, one_past, one_goal, a.reps)
+        print(f"  one env (Agent.act's call), float32: {1000 * times[1]:.0f} ms with 1 thread, "
+              f"{1000 * times[default_threads]:.0f} ms with torch's default {default_threads} "
+              f"({times[default_threads] / times[1]:.2f}x the one-thread time)")
 
 
 if __name__ == "__main__":
+    np.set_printoptions(precision=3)
     main()

@@ -1,26 +1,30 @@
-"""Benchmark a training step per preset (not a test).
+"""Benchmark the PaD training step (Alg. 1, second order) per preset (not a test).
 
-    .venv/bin/python tests/benchmarks/train_throughput.py [--presets cpu paper] [--threads 2]
+    .venv/bin/python tests/benchmarks/train_throughput.py [--presets cpu cpu-wide] [--reps 5] [--profile]
 
-For each preset: samples/s of a full PaD training step (Alg. 1, T=2, second
-order), the cost of that second-order step against a first-order one
-(``create_graph=False``, the same forward; the paper quotes ~1.66x for T=1),
-and the achieved FLOP/s (counted with ``torch.utils.flop_counter``) as a
-fraction of a large matmul's FLOP/s measured in the same run.
+For each preset, in one run (so the ratios hold on a shared machine):
+- samples/s of ``pad_mini.train.pad_loss`` + backward + AdamW step with 1 torch thread and with 2;
+- the same batch split over two processes with one thread each, gradients averaged with
+  ``torch.distributed`` (gloo), the way the paper preset would scale over GPUs with ``torchrun``;
+- the achieved FLOP/s (``torch.utils.flop_counter``) as a fraction of a 2048^3 matmul's FLOP/s
+  measured in the same run, one thread;
+- with ``--profile``: torch.profiler's table of one step, sorted by self CPU time (where the double
+  backward's time goes).
 """
 import argparse
+import os
 import time
 
 import torch
-import torch.nn.functional as F
+import torch.distributed as dist
+import torch.multiprocessing as tmp
 from torch.utils.flop_counter import FlopCounterMode
 
 from pad_mini.config import preset
 from pad_mini.model import PaD
-from pad_mini.refine import refine
-from pad_mini.relabel import corrupt
-
-PAPER_BATCH_ON_CPU = 8  # the paper's 512 would take minutes a step here; cost is linear in batch
+from pad_mini.normalize import Normalizer
+from pad_mini.relabel import Windows
+from pad_mini.train import pad_loss
 
 
 class _NoModuleTracking:
@@ -44,27 +48,38 @@ def count_flops(fn) -> int:
     return fc.get_total_flops()
 
 
-def fake_batch(cfg, B, g):
-    m = cfg.model
-    return (torch.randn(B, m.max_past, m.obs_dim, generator=g), torch.randn(B, m.horizon, m.obs_dim, generator=g),
-            torch.randn(B, m.obs_dim, generator=g), torch.rand(B, generator=g))
+def fake_windows(cfg, B: int, seed: int = 0) -> Windows:
+    m, g = cfg.model, torch.Generator().manual_seed(seed)
+    return Windows(past=torch.randn(B, m.max_past, m.obs_dim, generator=g),
+                   future=torch.randn(B, m.horizon, m.obs_dim, generator=g),
+                   goal=torch.randn(B, m.obs_dim, generator=g), lam=torch.rand(B, generator=g),
+                   actions=torch.zeros(B, m.horizon, m.stride, m.action_dim), past_len=torch.ones(B),
+                   index=torch.zeros(B))
 
 
-def step(model, opt, batch, T, g):
-    """One PaD update (Alg. 1): T second-order refinement steps."""
-    past, fut, goal, lam = batch
-    z_past = model.encoder(past)
-    with torch.no_grad():
-        z_clean = model.encoder(fut)
-    z0, _ = corrupt(z_clean, g)
-    ref = refine(model, z0, z_past, goal, lam, T, create_graph=True)
-    loss = sum(F.smooth_l1_loss(z, z_clean) for z in ref.latents[1:])
-    opt.zero_grad()
-    loss.backward()
-    opt.step()
+class Step:
+    """One update of Alg. 1 as ``Trainer.train_step`` does it (pad_loss, backward, clip, AdamW)."""
+
+    def __init__(self, cfg, B: int, seed: int = 0):
+        torch.manual_seed(0)
+        self.cfg, self.model = cfg, PaD(cfg)
+        self.opt = torch.optim.AdamW(self.model.parameters(), lr=1e-4)
+        self.norm = Normalizer(torch.zeros(cfg.model.obs_dim), torch.ones(cfg.model.obs_dim))
+        self.w, self.gen = fake_windows(cfg, B, seed), torch.Generator().manual_seed(seed)
+
+    def __call__(self, reduce=None):
+        tc = self.cfg.train
+        loss, *_ = pad_loss(self.model, self.norm, self.w, self.gen, tc.refine_steps, "cpu",
+                            first_weight=tc.first_weight, goal_weight=tc.goal_weight)
+        self.opt.zero_grad(set_to_none=True)
+        loss.backward()
+        if reduce is not None:
+            reduce(self.model)
+        torch.nn.utils.clip_grad_norm_(self.model.parameters(), tc.grad_clip)
+        self.opt.step()
 
 
-def timeit(fn, reps):
+def timeit(fn, reps: int) -> float:
     fn()
     t0 = time.perf_counter()
     for _ in range(reps):
@@ -72,69 +87,66 @@ def timeit(fn, reps):
     return (time.perf_counter() - t0) / reps
 
 
-def matmul_flops(n=2048, reps=5):
-    a, b = torch.randn(n, n), torch.randn(n, n)
-    dt = timeit(lambda: a @ b, reps)
-    return 2 * n**3 / dt
+def average_grads(model) -> None:
+    """Average the gradients over the processes: one all-reduce of one flat buffer."""
+    grads = [p.grad for p in model.parameters() if p.grad is not None]
+    flat = torch.cat([g.flatten() for g in grads])
+    dist.all_reduce(flat)
+    flat /= dist.get_world_size()
+    for g, new in zip(grads, torch._utils._unflatten_dense_tensors(flat, grads)):
+        g.copy_(new)
 
 
-def first_order_step(model, opt, batch, g):
-    """A plain feed-forward step: energy forward + backward to theta, no inner gradient."""
-    past, fut, goal, lam = batch
-    z_past = model.encoder(past)
-    with torch.no_grad():
-        z_clean = model.encoder(fut)
-    z0, _ = corrupt(z_clean, g)
-    loss = model.energy(z0, z_past, goal, lam).mean()
-    opt.zero_grad()
-    loss.backward()
-    opt.step()
+def _ddp_worker(rank: int, name: str, B: int, reps: int, port: int, out) -> None:
+    os.environ.update(MASTER_ADDR="127.0.0.1", MASTER_PORT=str(port))
+    torch.set_num_threads(1)
+    dist.init_process_group("gloo", rank=rank, world_size=2)
+    step = Step(preset(name), B // 2, seed=rank)
+    dist.barrier()
+    t = timeit(lambda: step(average_grads), reps)
+    if rank == 0:
+        out.put(t)
+    dist.destroy_process_group()
+
+
+def two_process_seconds(name: str, B: int, reps: int) -> float:
+    ctx = tmp.get_context("spawn")
+    q = ctx.SimpleQueue()
+    tmp.start_processes(_ddp_worker, args=(name, B, reps, 29500 + os.getpid() % 1000, q), nprocs=2,
+                        start_method="spawn", join=True)
+    return q.get()
 
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--presets", nargs="+", default=["cpu", "paper"])
-    ap.add_argument("--threads", type=int, default=None)
+    ap.add_argument("--presets", nargs="+", default=["cpu", "cpu-wide"])
     ap.add_argument("--reps", type=int, default=5)
-    ap.add_argument("--variants", action="store_true", help="also time cheaper variants of the cpu preset")
+    ap.add_argument("--profile", action="store_true", help="print torch.profiler's table of one step")
     a = ap.parse_args()
-    if a.threads:
-        torch.set_num_threads(a.threads)
-    peak = matmul_flops()
-    print(f"threads {torch.get_num_threads()}; 2048^3 matmul: {peak / 1e9:.1f} GFLOP/s")
+    torch.set_num_threads(1)
+    n = 2048
+    x, y = torch.randn(n, n), torch.randn(n, n)
+    peak = 2 * n ** 3 / timeit(lambda: x @ y, 5)
+    print(f"one thread: 2048^3 matmul {peak / 1e9:.1f} GFLOP/s")
     for name in a.presets:
         cfg = preset(name)
-        B = cfg.train.batch_size if name != "paper" else PAPER_BATCH_ON_CPU
-        model = PaD(cfg)
-        opt = torch.optim.AdamW(model.parameters(), lr=1e-4)
-        g = torch.Generator().manual_seed(0)
-        batch = fake_batch(cfg, B, g)
-        T = cfg.train.refine_steps
-        t2 = timeit(lambda: step(model, opt, batch, T, g), a.reps)
-        # the paper's ratio is for ONE refinement step against a feed-forward step
-        t_so1 = timeit(lambda: step(model, opt, batch, 1, g), a.reps)
-        t_fo = timeit(lambda: first_order_step(model, opt, batch, g), a.reps)
-        flops = count_flops(lambda: step(model, opt, batch, T, g))
-        print(f"{name:6s} batch {B:4d}: {B / t2:8.1f} samples/s ({t2 * 1e3:7.1f} ms/step, T={T}); "
-              f"second-order T=1 step / feed-forward step = {t_so1 / t_fo:.2f}x; "
-              f"{flops / t2 / 1e9:.2f} GFLOP/s = {flops / t2 / peak:.0%} of matmul; "
-              f"{flops / B / 1e6:.1f} MFLOP per window")
-    if a.variants:
-        from dataclasses import asdict, replace
+        B = cfg.train.batch_size
+        step = Step(cfg, B)
+        t1 = timeit(step, a.reps)
+        flops = count_flops(step)
+        torch.set_num_threads(2)
+        t2 = timeit(step, a.reps)
+        torch.set_num_threads(1)
+        tp = two_process_seconds(name, B, a.reps)
+        print(f"{name:8s} batch {B} T={cfg.train.refine_steps}: {B / t1:6.1f} samples/s one thread "
+              f"({flops / t1 / 1e9:.1f} GFLOP/s = {flops / t1 / peak:.0%} of matmul); "
+              f"{B / t2:6.1f} two threads ({t1 / t2:.2f}x); {B / tp:6.1f} two gloo processes ({t1 / tp:.2f}x)")
+        if a.profile:
+            from torch.profiler import ProfilerActivity, profile
 
-        base = preset("cpu")
-        wide = {k: v for k, v in asdict(preset("cpu-wide").model).items() if getattr(base.model, k) != v}
-        variants = {"cpu": {}, "mlp_ratio 2": dict(mlp_ratio=2), "conv strides (2,1)": dict(conv_strides=(2, 1)),
-                    "width 96": dict(width=96, conv_channels=(64, 96), goal_hidden=96, lambda_hidden=96),
-                    "cpu-wide, strides (1,1)": dict(wide, conv_strides=(1, 1)), "cpu-wide": wide}
-        for name, kw in variants.items():
-            cfg = replace(base, model=replace(base.model, **kw))
-            model = PaD(cfg)
-            opt = torch.optim.AdamW(model.parameters(), lr=1e-4)
-            g = torch.Generator().manual_seed(0)
-            batch = fake_batch(cfg, cfg.train.batch_size, g)
-            t = timeit(lambda: step(model, opt, batch, cfg.train.refine_steps, g), a.reps)
-            print(f"variant {name:20s}: {t:.3f} s per batch-{cfg.train.batch_size} step, {model.num_parameters():,} parameters")
+            with profile(activities=[ProfilerActivity.CPU]) as prof:
+                step()
+            print(prof.key_averages().table(sort_by="self_cpu_time_total", row_limit=15))
 
 
 if __name__ == "__main__":
