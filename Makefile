@@ -1,6 +1,6 @@
-# pad-mini: the two commands (see README). Everything installs into .venv from environment.txt.
-PY      := .venv/bin/python
-STAMP   := .venv/.installed
+# pad-mini: the two commands (README). Everything installs into .venv from environment.txt.
+PY        := .venv/bin/python
+STAMP     := .venv/.installed
 NOTEBOOKS := $(sort $(wildcard notebooks/*.ipynb))
 
 .PHONY: tutorial test lab bootstrap figures clean
@@ -15,25 +15,21 @@ $(STAMP): environment.txt pyproject.toml
 	touch $(STAMP)
 
 # Execute every notebook in order, headless, into build/ (.ipynb with outputs + .html).
-# One torch thread by default (TUTORIAL_THREADS=2 for two): with a core taken by other work, two
-# threads wait on each other at every op (measured: ~9 s per cpu-preset update instead of ~0.4 s).
-TUTORIAL_THREADS ?= 1
+# pad_mini sets one torch thread per process where it plans or trains; evaluations use two worker processes.
 tutorial: $(STAMP)
 	mkdir -p build
 	@for nb in $(NOTEBOOKS); do \
-	  echo "== $$nb"; \
-	  OMP_NUM_THREADS=$(TUTORIAL_THREADS) $(PY) -m jupyter nbconvert --to notebook --execute --ExecutePreprocessor.timeout=-1 \
+	  echo "== $$nb"; start=$$(date +%s); \
+	  $(PY) -m jupyter nbconvert --to notebook --execute --ExecutePreprocessor.timeout=-1 \
 	    --output-dir build "$$nb" || exit 1; \
 	  $(PY) -m jupyter nbconvert --to html --output-dir build "build/$$(basename $$nb)" || exit 1; \
+	  echo "== $$nb: $$(( $$(date +%s) - start )) s"; \
 	done
 
 # Unit and pipeline tests, then every notebook in fast mode (pytest exits 5 when it collects nothing).
-# The notebooks' kernels get one torch thread, as in `tutorial` (TEST_THREADS=2 for two): on a machine
-# whose other core is busy, notebook 05's evaluation with two threads ran past nbmake's 1,200 s limit.
-TEST_THREADS ?= 1
 test: $(STAMP)
 	PAD_MINI_FAST=1 $(PY) -m pytest tests/
-	PAD_MINI_FAST=1 OMP_NUM_THREADS=$(TEST_THREADS) $(PY) -m pytest --nbmake --nbmake-timeout=1200 notebooks/; \
+	PAD_MINI_FAST=1 $(PY) -m pytest --nbmake --nbmake-timeout=1200 notebooks/; \
 	  rc=$$?; [ $$rc -eq 0 ] || [ $$rc -eq 5 ]
 
 # JupyterLab refuses to start as root (a container, a cloud machine) unless told it may.
@@ -41,7 +37,7 @@ ROOT_FLAG := $(if $(filter 0,$(shell id -u)),--allow-root,)
 lab: $(STAMP)
 	$(PY) -m jupyter lab $(ROOT_FLAG) notebooks/
 
-# The README's figures (data/figures/*.png) from the shipped results and logs.
+# The README's figures (data/figures/*.png) from the shipped checkpoints, logs and results.
 figures: $(STAMP)
 	$(PY) -m pad_mini.figures
 

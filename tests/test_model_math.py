@@ -38,7 +38,7 @@ def test_paper_preset_is_almost_6_5M_parameters():
 
 
 def test_cpu_wide_preset_widens_the_cpu_preset_and_nothing_else(small_dataset, tmp_path):
-    """E34's preset (data/experiments.md): d 64, width 256, strides (2, 1); the cpu recipe unchanged."""
+    """The noisy model's preset: d 64, width 256, conv strides (2, 1); the cpu training settings unchanged."""
     from pad_mini.train import Trainer
 
     cpu, wide = preset("cpu"), preset("cpu-wide")

@@ -8,9 +8,11 @@ For each checkpoint, in one run (so the ratios hold on a shared machine):
   ``torch.compile`` of the energy (compile time printed separately: it is paid once per process);
 - whether the two paths choose the same plan on fixed inputs (same generator state);
 - one ``Agent.act`` planning call for one environment with 1 torch thread and with torch's default
-  threads, side by side (two threads wait on each other when the other core is busy).
+  threads, side by side, with the other core free and with it busy (a process doing matmuls there,
+  as when a learner's notebook runs beside another job).
 """
 import argparse
+import multiprocessing as mp
 import time
 
 import numpy as np
@@ -41,6 +43,13 @@ def same_plans(a, b, past, goal) -> tuple[float, float]:
     b.gen.manual_seed(1)
     pa, pb = a.plan(past, goal, record=False), b.plan(past, goal, record=False)
     return float((pa.chosen == pb.chosen).float().mean()), float((pa.actions - pb.actions).abs().max())
+
+
+def _busy(stop) -> None:
+    torch.set_num_threads(1)
+    x = torch.randn(512, 512)
+    while not stop.is_set():
+        x @ x
 
 
 def main():
@@ -75,13 +84,22 @@ def main():
             print(f"  torch.compile (float32): {1000 * t_c / E:.0f} ms per env ({t_old / t_c:.2f}x), compile "
                   f"{t_compile:.0f} s once per process; same plan in {agree_c:.0%}, max action diff {dmax_c:.1e}")
         one_past, one_goal = inputs(old.model.cfg, envs=1)
-        times = {}
-        for threads in (1, default_threads):
-            torch.set_num_threads(threads)
-            times[threads] = seconds_per_call(old, one_past, one_goal, a.reps)
-        print(f"  one env (Agent.act's call), float32: {1000 * times[1]:.0f} ms with 1 thread, "
-              f"{1000 * times[default_threads]:.0f} ms with torch's default {default_threads} "
-              f"({times[default_threads] / times[1]:.2f}x the one-thread time)")
+        for other in ("free", "busy"):
+            stop = mp.Event()
+            hog = mp.Process(target=_busy, args=(stop,)) if other == "busy" else None
+            if hog is not None:
+                hog.start()
+            times = {}
+            for threads in (1, default_threads):
+                torch.set_num_threads(threads)
+                times[threads] = seconds_per_call(old, one_past, one_goal, a.reps)
+            if hog is not None:
+                stop.set()
+                hog.join()
+            print(f"  one env (Agent.act's call), float32, other core {other}: {1000 * times[1]:.0f} ms with 1 "
+                  f"thread, {1000 * times[default_threads]:.0f} ms with torch's default {default_threads} "
+                  f"({times[default_threads] / times[1]:.2f}x the one-thread time)")
+        torch.set_num_threads(1)
 
 
 if __name__ == "__main__":
