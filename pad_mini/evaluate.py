@@ -144,19 +144,20 @@ def _run_batch(job: dict) -> dict:
 
 def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, video_dir=None,
              env_name: str | None = None, n_envs: int = PROTOCOL_BATCH, workers: int = 1,
-             progress: bool = True, device=None, bf16: bool = False, **overrides) -> dict:
+             progress: bool = True, device=None, bf16: bool = False, threads: int = 1, **overrides) -> dict:
     """Evaluate a checkpoint on cube-single tasks; return the result dict (what the CLI writes).
 
-    ``workers`` processes (each with its own envs and one torch thread) share the batches;
-    ``overrides``: plan settings (num_candidates, top_k, refine_steps, replan_every).
+    ``workers`` processes (each with its own envs and one torch thread) share the batches; with one
+    worker the batches run in this process with ``threads`` torch threads. ``overrides``: plan
+    settings (num_candidates, top_k, refine_steps, replan_every).
     """
-    import torch
     from tqdm.auto import tqdm
 
     from .checkpoint import config_of, load_raw
 
-    if episodes < 1 or n_envs < 1 or workers < 1:
-        raise ValueError(f"episodes ({episodes}), envs ({n_envs}) and workers ({workers}) must each be at least 1")
+    if min(episodes, n_envs, workers, threads) < 1:
+        raise ValueError(f"episodes ({episodes}), envs ({n_envs}), workers ({workers}) and threads ({threads}) "
+                         "must each be at least 1")
     bad = [k for k in tasks if k not in TASK_IDS]
     if bad or not tasks:
         raise ValueError(f"unknown task ids {bad or '(none given)'}; cube-single has tasks {list(TASK_IDS)}")
@@ -170,7 +171,7 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
     jobs = [dict(checkpoint=str(checkpoint), device=device, bf16=bf16, overrides=overrides, env=env_name, seed=seed,
                  task=task, start=start, count=min(n_envs, episodes - start),
                  video_dir=str(video_dir) if video_dir is not None and start == 0 else None,
-                 threads=1 if workers > 1 else None)
+                 threads=1 if workers > 1 else threads)
             for task in tasks for start in range(0, episodes, n_envs)]
     bar = tqdm(total=episodes * len(tasks), desc=f"evaluate {Path(checkpoint).stem}", disable=not progress)
     done = []
@@ -208,7 +209,7 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
         plan_call_ms=1000 * plan_s / max(plan_calls, 1), wall_time_s=wall, env_steps=env_steps,
         env_steps_per_s=env_steps / wall, n_envs=n_envs, workers=workers,
         train_step=ckpt.get("step"), train_wall_time_s=ckpt.get("wall_time_s"), config=ckpt["config"],
-        git_commit=commit, torch_threads=1 if workers > 1 else torch.get_num_threads(), videos=videos,
+        git_commit=commit, torch_threads=1 if workers > 1 else threads, videos=videos,
         checkpoint_sha256=hashlib.sha256(Path(checkpoint).read_bytes()).hexdigest()[:16])
 
 
@@ -231,14 +232,11 @@ def main(argv=None) -> int:
     ap.add_argument("--bf16", action="store_true", help="plan under bfloat16 autocast (faster, other rounding)")
     ap.add_argument("--threads", type=int, default=1, help="torch threads with --workers 1")
     args = ap.parse_args(argv)
-    import torch
-
-    torch.set_num_threads(max(args.threads, 1))
     command = "python -m pad_mini.evaluate " + " ".join(argv if argv is not None else sys.argv[1:])
     try:
         res = evaluate(args.checkpoint, args.episodes, args.tasks, args.seed, args.video_dir, args.env,
                        args.envs, default_workers() if args.workers is None else args.workers, num_candidates=args.num_candidates,
-                       bf16=args.bf16, top_k=args.top_k, refine_steps=args.refine_steps,
+                       bf16=args.bf16, threads=args.threads, top_k=args.top_k, refine_steps=args.refine_steps,
                        replan_every=args.replan_every)
     except (FileNotFoundError, ValueError, TypeError) as e:
         print(f"error: {e}", file=sys.stderr)
