@@ -36,7 +36,7 @@ def save_atomic(obj: dict, path) -> None:
     os.replace(tmp, path)
 
 
-def load_raw(path, map_location="cpu") -> dict:
+def load_raw(path, map_location="cpu", formats=READABLE) -> dict:
     """Read and check a checkpoint file; raise a clear error for a missing, truncated or foreign file."""
     path = Path(path)
     if not path.exists():
@@ -48,9 +48,9 @@ def load_raw(path, map_location="cpu") -> dict:
         raise ValueError(f"{path} is not a readable pad_mini checkpoint (truncated or another format?): "
                          f"{type(e).__name__}: {e}") from None
     found = ckpt.get("format") if isinstance(ckpt, dict) else type(ckpt).__name__
-    if found not in READABLE:
+    if found not in formats:
         raise ValueError(f"{path} is not a pad_mini checkpoint this version reads (expected format "
-                         f"{' or '.join(READABLE)}, found {found!r})")
+                         f"{' or '.join(formats)}, found {found!r})")
     return ckpt
 
 

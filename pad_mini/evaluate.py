@@ -8,6 +8,8 @@ if ``info['success']`` at its last step. The episodes of a task run in batches o
 environments planned for in one batched call; each batch reseeds the planner from (seed, task,
 batch), so a batch's outcome is its own and the result does not depend on ``--workers``, the
 processes the batches are split across. Rendering a video episode changes nothing that is counted.
+A GCBC checkpoint (``pad_mini.baselines``) is evaluated the same way, with its policy in place of
+the planner.
 """
 from __future__ import annotations
 
@@ -118,6 +120,13 @@ def default_workers() -> int:
     return max(1, min(2, cores - int(busy + 0.5)))
 
 
+def torch_threads(n: int | None) -> None:
+    import torch
+
+    if n is not None:
+        torch.set_num_threads(n)
+
+
 # -- one batch of episodes: the unit of work a worker process runs --------------------------
 _AGENT: dict = {}  # this process's agent, built once per checkpoint and plan settings
 
@@ -129,11 +138,18 @@ def _run_batch(job: dict) -> dict:
     key = json.dumps([str(job["checkpoint"]), job["device"], job["bf16"], job["overrides"]])
     if key not in _AGENT:
         _AGENT.clear()
-        _AGENT[key] = load_batch_agent(job["checkpoint"], job["device"], threads=job["threads"], bf16=job["bf16"],
-                                       **job["overrides"])
+        if job["gcbc"]:
+            from .baselines import load_gcbc_agent
+
+            torch_threads(job["threads"])
+            _AGENT[key] = load_gcbc_agent(job["checkpoint"])
+        else:
+            _AGENT[key] = load_batch_agent(job["checkpoint"], job["device"], threads=job["threads"],
+                                           bf16=job["bf16"], **job["overrides"])
     agent = _AGENT[key]
     task, start, seed = job["task"], job["start"], job["seed"]
-    agent.planner.gen.manual_seed(episode_seed(seed, task, 10**9 + start))   # this batch's own draws
+    if not job["gcbc"]:
+        agent.planner.gen.manual_seed(episode_seed(seed, task, 10**9 + start))   # this batch's own draws
     calls, plan_s, t0 = agent.plan_calls, agent.plan_time_s, time.time()
     seeds = [episode_seed(seed, task, e) for e in range(start, start + job["count"])]
     recs, frames = run_episodes(agent, job["env"], task, seeds, video=job["video_dir"] is not None)
@@ -153,7 +169,8 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
     """
     from tqdm.auto import tqdm
 
-    from .checkpoint import config_of, load_raw
+    from .baselines import FORMAT as GCBC_FORMAT
+    from .checkpoint import READABLE, config_of, load_raw
 
     if min(episodes, n_envs, workers, threads) < 1:
         raise ValueError(f"episodes ({episodes}), envs ({n_envs}), workers ({workers}) and threads ({threads}) "
@@ -161,15 +178,18 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
     bad = [k for k in tasks if k not in TASK_IDS]
     if bad or not tasks:
         raise ValueError(f"unknown task ids {bad or '(none given)'}; cube-single has tasks {list(TASK_IDS)}")
-    ckpt = load_raw(checkpoint)
+    ckpt = load_raw(checkpoint, formats=READABLE + (GCBC_FORMAT,))
+    gcbc = ckpt["format"] == GCBC_FORMAT                      # the baseline: a policy, no planner
     env_name = env_name or checkpoint_env(ckpt)
     if env_name not in DATASETS:
         raise ValueError(f"unknown env {env_name!r}; choose one of {DATASETS}")
     overrides = {k: v for k, v in overrides.items() if v is not None}
-    plan_cfg = replace(config_of(ckpt).plan, **overrides)  # checks the settings
+    if gcbc and (overrides or bf16):
+        raise ValueError(f"{checkpoint} is a GCBC policy: it has no plan settings to override")
+    planner = {"gcbc": True} if gcbc else dict(replace(config_of(ckpt).plan, **overrides).__dict__, bf16=bf16)
     commit, t_start = git_commit(), time.time()
-    jobs = [dict(checkpoint=str(checkpoint), device=device, bf16=bf16, overrides=overrides, env=env_name, seed=seed,
-                 task=task, start=start, count=min(n_envs, episodes - start),
+    jobs = [dict(checkpoint=str(checkpoint), device=device, gcbc=gcbc, bf16=bf16, overrides=overrides,
+                 env=env_name, seed=seed, task=task, start=start, count=min(n_envs, episodes - start),
                  video_dir=str(video_dir) if video_dir is not None and start == 0 else None,
                  threads=1 if workers > 1 else threads)
             for task in tasks for start in range(0, episodes, n_envs)]
@@ -205,7 +225,7 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
         checkpoint=str(checkpoint), env=env_name, episodes_per_task=episodes, tasks=list(tasks), seed=seed,
         overall_success=float(np.mean([t["success_rate"] for t in per_task.values()])),
         mean_length_success=float(np.mean(all_len)) if all_len else None,
-        per_task=per_task, planner=dict(plan_cfg.__dict__, bf16=bf16), plan_calls=plan_calls,
+        per_task=per_task, planner=planner, plan_calls=plan_calls,
         plan_call_ms=1000 * plan_s / max(plan_calls, 1), wall_time_s=wall, env_steps=env_steps,
         env_steps_per_s=env_steps / wall, n_envs=n_envs, workers=workers,
         train_step=ckpt.get("step"), train_wall_time_s=ckpt.get("wall_time_s"), config=ckpt["config"],
