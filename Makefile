@@ -3,7 +3,7 @@ PY        := .venv/bin/python
 STAMP     := .venv/.installed
 NOTEBOOKS := $(sort $(wildcard notebooks/*.ipynb))
 
-.PHONY: tutorial test lab bootstrap figures clean
+.PHONY: tutorial test lab bootstrap figures reproduce clean
 
 bootstrap: $(STAMP)
 
@@ -40,6 +40,14 @@ lab: $(STAMP)
 # The README's figures (data/figures/*.png) from the shipped checkpoints, logs and results.
 figures: $(STAMP)
 	$(PY) -m pad_mini.figures
+
+# One shipped model from scratch: dataset (if missing), the recipe preset, g, the protocol, the curve.
+# Resumable: run it again after an interruption. Two side by side: add THREADS=1 to each.
+DATASET ?= play
+SEED    ?= 0
+EVAL_SEED ?= 0
+reproduce: $(STAMP)
+	$(PY) -m pad_mini.reproduce --dataset $(DATASET) --seed $(SEED) --eval-seed $(EVAL_SEED) $(if $(THREADS),--threads $(THREADS) --workers $(THREADS),)
 
 clean:
 	rm -rf build

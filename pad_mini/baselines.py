@@ -41,7 +41,7 @@ class GCBCConfig:
     batch_size: int = 256             # OGBench: 1024
     lr: float = 3e-4                  # Adam, as OGBench
     obs_std_floor: float = 0.05       # as PaD's normalisation
-    windows: str = "cpu"              # whose stride, H and goal range draw the hindsight goals
+    windows: str = "cpu-play"         # whose stride, H and goal range draw the hindsight goals
     log_every: int = 500
 
     def __post_init__(self):

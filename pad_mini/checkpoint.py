@@ -17,7 +17,6 @@ from .normalize import Normalizer
 
 FORMAT = "pad_mini/2"
 READABLE = ("pad_mini/1", FORMAT)   # pad_mini/1: files written before the settings clean-up
-TRAINING_STATE = ("optimizer", "scheduler", "idm_optimizer", "rng")  # what only resuming needs
 
 
 def default_device(device=None) -> torch.device:
@@ -41,7 +40,7 @@ def load_raw(path, map_location="cpu", formats=READABLE) -> dict:
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"checkpoint {path} not found; train one with "
-                                f"`python -m pad_mini.train --dataset ... --preset cpu --out {path}`")
+                                f"`python -m pad_mini.train --dataset ... --preset cpu-play --out {path}`")
     try:
         ckpt = torch.load(path, map_location=map_location, weights_only=False)
     except Exception as e:  # truncated zip, pickle of something else, ...

@@ -1,4 +1,4 @@
-"""Typed configs and named presets: ``preset("paper")``, ``preset("cpu")``, ``preset("cpu-wide")``, ``preset("tiny")``.
+"""Typed configs and named presets: ``preset("paper")``, ``preset("cpu-play")``, ``preset("cpu-noisy")``, ``preset("tiny")``.
 
 Symbols (one table everywhere): ``B`` batch or candidates, ``P`` past length,
 ``H`` horizon (future latents), ``D`` latent dim, ``S`` state dim, ``A`` action
@@ -7,6 +7,7 @@ two latents; 1 in the paper).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, field, fields, replace
 
 
@@ -59,9 +60,30 @@ class ModelConfig:
         return self.max_past + self.horizon
 
 
+@dataclass(frozen=True)
+class Phase:
+    """One stage of a training schedule: a cosine decay from ``lr`` to ``lr_min`` over ``steps``
+    updates, with the loss weights and training-goal range that hold during it (the CPU recipes)."""
+
+    steps: int
+    lr: float
+    lr_min: float
+    first_weight: float = 1.0         # TrainConfig.first_weight, for this phase
+    goal_weight: float = 1.0          # TrainConfig.goal_weight, for this phase
+    goal_min: int | None = None       # G's lower end in this phase (None: the model's ``goal_lo``)
+
+    def __post_init__(self):
+        _check(self.steps >= 1, f"a phase needs at least one update, got steps={self.steps!r}")
+        _check(0 <= self.lr_min <= self.lr, f"a phase's lr_min must be in [0, lr={self.lr:g}], got {self.lr_min!r}")
+        _check(self.first_weight > 0 and self.goal_weight > 0,
+               f"a phase's loss weights must be positive, got {self.first_weight!r}, {self.goal_weight!r}")
+        _check(self.goal_min is None or self.goal_min >= 1, f"a phase's goal_min must be >= 1, got {self.goal_min!r}")
+
+
 @dataclass
 class TrainConfig:
-    """Alg. 1 and its optimiser (App. B)."""
+    """Alg. 1 and its optimiser (App. B). ``steps``, ``lr``, ``lr_min``, ``first_weight`` and
+    ``goal_weight`` describe the one phase a run follows when ``phases`` is empty."""
 
     steps: int = 200_000              # gradient updates (App. B)
     batch_size: int = 512             # App. B
@@ -79,6 +101,8 @@ class TrainConfig:
     obs_std_floor: float = 0.05       # normalisation: std floored (joint 5 is almost constant)
     log_every: int = 50               # steps between log lines
     checkpoint_minutes: float = 5.0   # wall-clock minutes between checkpoints
+    phases: tuple = ()                # Phase, ...: a staged schedule (cosine restarts, weights per stage);
+                                      # empty: one phase of ``steps`` from lr to lr_min (App. B)
 
     def __post_init__(self):
         for name in ("steps", "batch_size", "refine_steps", "log_every"):
@@ -90,6 +114,28 @@ class TrainConfig:
         _check(self.idm_final_steps >= 0, f"idm_final_steps must be >= 0, got {self.idm_final_steps!r}")
         _check(self.idm_latents in ("encoded", "refined"),
                f"idm_latents must be 'encoded' or 'refined', got {self.idm_latents!r}")
+        _check(not self.phases or self.steps == sum(p.steps for p in self.phases),
+               f"steps={self.steps} differs from its phases' {sum(p.steps for p in self.phases)} updates: a "
+               "staged schedule sets its own length (for a short run, replace phases=() and set steps)")
+
+    def schedule(self) -> tuple:
+        """The phases this run follows: ``phases``, or the single one its top-level fields describe."""
+        return self.phases or (Phase(self.steps, self.lr, self.lr_min, self.first_weight, self.goal_weight),)
+
+    def phase_at(self, step: int) -> tuple:
+        """(phase, updates done inside it) for the 0-based update ``step``."""
+        start = 0
+        for ph in self.schedule():
+            if step < start + ph.steps:
+                return ph, step - start
+            start += ph.steps
+        return ph, ph.steps  # past the end: the last phase, fully decayed
+
+    def lr_at(self, step: int) -> float:
+        """Cosine from the phase's lr to its lr_min (App. B; restarted at each phase). Written out:
+        torch's schedulers share the optimizer's one base lr, and each phase has its own peak."""
+        ph, k = self.phase_at(step)
+        return ph.lr_min + 0.5 * (ph.lr - ph.lr_min) * (1 + math.cos(math.pi * k / ph.steps))
 
 
 @dataclass
@@ -124,6 +170,11 @@ class PaDConfig:
     train: TrainConfig = field(default_factory=TrainConfig)
     plan: PlanConfig = field(default_factory=PlanConfig)
 
+    def __post_init__(self):
+        for ph in self.train.phases:
+            _check(ph.goal_min is None or ph.goal_min <= self.model.horizon,
+                   f"a phase's goal_min {ph.goal_min} lies beyond the horizon H={self.model.horizon}")
+
     def to_dict(self) -> dict:
         return asdict(self)
 
@@ -134,6 +185,9 @@ class PaDConfig:
             known = {f.name for f in fields(cls)}
             kw = {}
             for k, v in sub.items():
+                if k == "phases" and cls is TrainConfig:
+                    kw[k] = tuple(Phase(**p) for p in v)
+                    continue
                 if k in known:
                     kw[k] = tuple(v) if isinstance(v, list) else v
                     continue
@@ -152,31 +206,46 @@ def _paper() -> PaDConfig:
     return PaDConfig(name="paper")
 
 
-def _cpu() -> PaDConfig:
-    """A 0.52M-parameter model a 2-core laptop trains: temporal stride 4 (H=24 latents cover 96
-    env steps), a cube-only goal token, batch 64, 8K updates (about an hour on one core).
-    The shipped play model is this architecture trained longer (data/experiments.md); every way it
-    differs from the paper is in the README's deviations table."""
+def _cpu_play() -> PaDConfig:
+    """The play recipe: a 0.52M-parameter model a 2-core laptop trains, in one run of 36K updates.
+
+    Architecture: temporal stride 4 (H=24 latents cover 96 env steps), a cube-only goal token,
+    batch 64. Schedule (data/experiments.md, "The recipes"): 8K updates at 1e-3 -> 1e-4, three
+    cosine restarts of 8K at 5e-4 -> 1e-4, then 4K at 2e-4 -> 2e-5 with the first planned latent
+    weighted 24x; g then trains 2K steps on encoded and refined latents; plans use T=8. Every way
+    it differs from the paper is in the README's deviations table."""
+    restart = Phase(8_000, 5e-4, 1e-4)
+    phases = (Phase(8_000, 1e-3, 1e-4), restart, restart, restart, Phase(4_000, 2e-4, 2e-5, first_weight=24.0))
     return PaDConfig(
-        name="cpu",
+        name="cpu-play",
         model=ModelConfig(latent_dim=32, horizon=24, max_past=4, stride=4, encoder_hidden=128,
                           conv_channels=(64, 128), conv_strides=(1, 1), width=128, n_blocks=2,
                           n_heads=4, goal_hidden=128, lambda_hidden=128, projector_hidden=128,
                           goal_dims="cube", idm_hidden=256),
-        train=TrainConfig(steps=8_000, batch_size=64, lr=1e-3, lr_min=1e-4, idm_final_steps=2000),
-        plan=PlanConfig(num_candidates=64, top_k=5, refine_steps=2, replan_every=1),
+        train=TrainConfig(steps=sum(p.steps for p in phases), batch_size=64, idm_final_steps=2000,
+                          idm_latents="refined", phases=phases),
+        plan=PlanConfig(num_candidates=64, top_k=5, refine_steps=8, replan_every=1),
     )
 
 
-def _cpu_wide() -> PaDConfig:
-    """The cpu preset widened for the noisy dataset: latent d=64, Transformer width 256 (every
-    hidden layer with it; 2.05M parameters) and E's conv strides (2, 1), which pay for half of the
-    extra cost. The shipped noisy model's architecture."""
-    cpu = _cpu()
-    return replace(cpu, name="cpu-wide",
-                   model=replace(cpu.model, latent_dim=64, width=256, conv_channels=(128, 256),
+def _cpu_noisy() -> PaDConfig:
+    """The noisy recipe: the play architecture widened (latent d=64, width 256 in every hidden
+    layer; 2.05M parameters) with E's conv strides (2, 1), which pay for half of the extra cost;
+    one run of 36K updates. Schedule: 8K at 1e-3 -> 1e-4, 8K at 5e-4 -> 1e-4, 8K at 2e-4 -> 2e-5,
+    4K at 2e-4 -> 2e-5 and 4K at 1e-4 -> 1e-5 with the first latent weighted 24x, then 4K at
+    1e-4 -> 1e-5 that also weighs the goal's latent 12x and draws goals from one latent ahead;
+    g trains 2K more steps on encoded latents (refined ones hurt on noisy data); plans use T=8."""
+    play = _cpu_play()
+    first = dict(first_weight=24.0)
+    phases = (Phase(8_000, 1e-3, 1e-4), Phase(8_000, 5e-4, 1e-4), Phase(8_000, 2e-4, 2e-5),
+              Phase(4_000, 2e-4, 2e-5, **first), Phase(4_000, 1e-4, 1e-5, **first),
+              Phase(4_000, 1e-4, 1e-5, **first, goal_weight=12.0, goal_min=1))
+    return replace(play, name="cpu-noisy",
+                   model=replace(play.model, latent_dim=64, width=256, conv_channels=(128, 256),
                                  conv_strides=(2, 1), encoder_hidden=256, goal_hidden=256,
-                                 lambda_hidden=256, projector_hidden=256, idm_hidden=512))
+                                 lambda_hidden=256, projector_hidden=256, idm_hidden=512),
+                   train=replace(play.train, steps=sum(p.steps for p in phases), phases=phases,
+                                 idm_latents="encoded"))
 
 
 def _tiny() -> PaDConfig:
@@ -193,13 +262,13 @@ def _tiny() -> PaDConfig:
     )
 
 
-PRESETS = {"paper": _paper, "cpu": _cpu, "cpu-wide": _cpu_wide, "tiny": _tiny}
+PRESETS = {"paper": _paper, "cpu-play": _cpu_play, "cpu-noisy": _cpu_noisy, "tiny": _tiny}
 
 
 def preset(name: str, **overrides) -> PaDConfig:
-    """A named preset (``paper``, ``cpu``, ``cpu-wide``, ``tiny``), optionally with top-level overrides.
+    """A named preset (``paper``, ``cpu-play``, ``cpu-noisy``, ``tiny``), optionally with top-level overrides.
 
-    ``preset("cpu", train=replace(preset("cpu").train, steps=100))``.
+    ``preset("tiny", train=replace(preset("tiny").train, steps=100))``.
     """
     if name not in PRESETS:
         raise ValueError(f"unknown preset {name!r}; choose one of {', '.join(sorted(PRESETS))}")

@@ -9,7 +9,8 @@ environments planned for in one batched call; each batch reseeds the planner fro
 batch), so a batch's outcome is its own and the result does not depend on ``--workers``, the
 processes the batches are split across. Rendering a video episode changes nothing that is counted.
 A GCBC checkpoint (``pad_mini.baselines``) is evaluated the same way, with its policy in place of
-the planner.
+the planner. A read that is killed resumes when the same command runs again: finished batches are
+kept in ``OUT.partial.jsonl`` until the result is written.
 """
 from __future__ import annotations
 
@@ -17,7 +18,6 @@ import argparse
 import hashlib
 import json
 import multiprocessing as mp
-import os
 import subprocess
 import sys
 import time
@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .cores import free_cores
 from .layout import CONTACT, CUBE_XYZ, DATASETS, EFFECTOR_XYZ, TASK_IDS, TASK_NAMES
 from .seeding import derive_seed
 
@@ -62,9 +63,13 @@ def run_episodes(agent, env_name: str, task: int, seeds: list[int], video: bool 
     active, steps, success = np.ones(E, bool), np.zeros(E, int), np.zeros(E, bool)
     max_lift, contact_steps = np.zeros(E), np.zeros(E, int)
     min_reach = np.linalg.norm(obs[:, EFFECTOR_XYZ] - obs[:, CUBE_XYZ], axis=1)  # effector to cube
+    lam_trace = [[] for _ in range(E)]   # per env: [step, lambda of the chosen candidate] per plan call
     t = 0
     while active.any() and (max_steps is None or t < max_steps):
         actions = agent.act(obs, active)
+        for i in getattr(agent, "replanned", ()):      # a planner (GCBC has none): Alg. 2, line 11's pick
+            plan = agent.in_force[i]
+            lam_trace[i].append([t, round(float(plan.lam[0, plan.chosen[0]]), 4)])
         for i in np.flatnonzero(active):
             ob, _, terminated, truncated, info = envs[i].step(actions[i])
             obs[i] = ob
@@ -91,7 +96,8 @@ def run_episodes(agent, env_name: str, task: int, seeds: list[int], video: bool 
         recs.append(dict(seed=seeds[i], success=bool(success[i]), length=int(steps[i]),
                          max_lift=float(max_lift[i]), final_dist=final, start_dist=start,
                          displacement=start - final, min_reach=float(min_reach[i]),
-                         contact_steps=int(contact_steps[i]), final_contact=bool(obs[i][CONTACT] > 0.5)))
+                         contact_steps=int(contact_steps[i]), final_contact=bool(obs[i][CONTACT] > 0.5),
+                         lambda_chosen=lam_trace[i]))
     return recs, frames
 
 
@@ -111,13 +117,6 @@ def checkpoint_env(ckpt: dict) -> str:
         raise ValueError(f"cannot tell the env from the checkpoint's dataset {ckpt.get('dataset')!r}: "
                          f"pass --env, one of {DATASETS}")
     return name
-
-
-def default_workers() -> int:
-    """Two worker processes where two cores are free, else one."""
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    busy = os.getloadavg()[0] if hasattr(os, "getloadavg") else 0.0
-    return max(1, min(2, cores - int(busy + 0.5)))
 
 
 def torch_threads(n: int | None) -> None:
@@ -160,12 +159,15 @@ def _run_batch(job: dict) -> dict:
 
 def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, video_dir=None,
              env_name: str | None = None, n_envs: int = PROTOCOL_BATCH, workers: int = 1,
-             progress: bool = True, device=None, bf16: bool = False, threads: int = 1, **overrides) -> dict:
+             progress: bool = True, device=None, bf16: bool = False, threads: int = 1, partial=None,
+             **overrides) -> dict:
     """Evaluate a checkpoint on cube-single tasks; return the result dict (what the CLI writes).
 
     ``workers`` processes (each with its own envs and one torch thread) share the batches; with one
     worker the batches run in this process with ``threads`` torch threads. ``overrides``: plan
-    settings (num_candidates, top_k, refine_steps, replan_every).
+    settings (num_candidates, top_k, refine_steps, replan_every). ``partial``: a JSON-lines file
+    that records each finished batch; a call with the same checkpoint and settings skips the batches
+    it holds (an interrupted protocol resumes with the same outcome, since each batch reseeds itself).
     """
     from tqdm.auto import tqdm
 
@@ -188,22 +190,36 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
         raise ValueError(f"{checkpoint} is a GCBC policy: it has no plan settings to override")
     planner = {"gcbc": True} if gcbc else dict(replace(config_of(ckpt).plan, **overrides).__dict__, bf16=bf16)
     commit, t_start = git_commit(), time.time()
+    sha = hashlib.sha256(Path(checkpoint).read_bytes()).hexdigest()[:16]
+    key = json.dumps(dict(sha=sha, env=env_name, seed=seed, n_envs=n_envs, planner=planner), sort_keys=True)
+    done = _read_partial(partial, key)
+    finished = {(r["task"], r["start"]) for r in done}
     jobs = [dict(checkpoint=str(checkpoint), device=device, gcbc=gcbc, bf16=bf16, overrides=overrides,
                  env=env_name, seed=seed, task=task, start=start, count=min(n_envs, episodes - start),
                  video_dir=str(video_dir) if video_dir is not None and start == 0 else None,
                  threads=1 if workers > 1 else threads)
             for task in tasks for start in range(0, episodes, n_envs)]
-    bar = tqdm(total=episodes * len(tasks), desc=f"evaluate {Path(checkpoint).stem}", disable=not progress)
-    done = []
-    if workers == 1:
+    done = [r for r in done if (r["task"], r["start"]) in {(j["task"], j["start"]) for j in jobs}]
+    resumed = len(done)
+    jobs = [j for j in jobs if (j["task"], j["start"]) not in finished]
+    bar = tqdm(total=episodes * len(tasks), initial=sum(len(r["episodes"]) for r in done),
+               desc=f"evaluate {Path(checkpoint).stem}", disable=not progress)
+
+    def record(res):
+        done.append(res)
+        bar.update(len(res["episodes"]))
+        if partial is not None:
+            Path(partial).parent.mkdir(parents=True, exist_ok=True)
+            with open(partial, "a") as f:
+                f.write(json.dumps(dict(key=key, batch=res)) + "\n")
+
+    if workers == 1 or len(jobs) <= 1:
         for job in jobs:
-            done.append(_run_batch(job))
-            bar.update(job["count"])
+            record(_run_batch(job))
     else:
         with mp.get_context("spawn").Pool(min(workers, len(jobs))) as pool:
             for res in pool.imap_unordered(_run_batch, jobs):
-                done.append(res)
-                bar.update(len(res["episodes"]))
+                record(res)
     bar.close()
     per_task, videos = {}, {}
     for task in tasks:
@@ -230,7 +246,15 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
         env_steps_per_s=env_steps / wall, n_envs=n_envs, workers=workers,
         train_step=ckpt.get("step"), train_wall_time_s=ckpt.get("wall_time_s"), config=ckpt["config"],
         git_commit=commit, torch_threads=1 if workers > 1 else threads, videos=videos,
-        checkpoint_sha256=hashlib.sha256(Path(checkpoint).read_bytes()).hexdigest()[:16])
+        checkpoint_sha256=sha, resumed_batches=resumed)
+
+
+def _read_partial(path, key: str) -> list[dict]:
+    """The batches a ``partial`` file holds for these settings (none if it is absent)."""
+    if path is None or not Path(path).exists():
+        return []
+    rows = [json.loads(line) for line in Path(path).read_text().splitlines() if line.strip()]
+    return [r["batch"] for r in rows if r.get("key") == key]
 
 
 def main(argv=None) -> int:
@@ -253,11 +277,12 @@ def main(argv=None) -> int:
     ap.add_argument("--threads", type=int, default=1, help="torch threads with --workers 1")
     args = ap.parse_args(argv)
     command = "python -m pad_mini.evaluate " + " ".join(argv if argv is not None else sys.argv[1:])
+    partial = args.out.with_name(args.out.name + ".partial.jsonl")   # a killed read resumes from it
     try:
         res = evaluate(args.checkpoint, args.episodes, args.tasks, args.seed, args.video_dir, args.env,
-                       args.envs, default_workers() if args.workers is None else args.workers, num_candidates=args.num_candidates,
-                       bf16=args.bf16, threads=args.threads, top_k=args.top_k, refine_steps=args.refine_steps,
-                       replan_every=args.replan_every)
+                       args.envs, free_cores() if args.workers is None else args.workers, num_candidates=args.num_candidates,
+                       bf16=args.bf16, threads=args.threads, partial=partial, top_k=args.top_k,
+                       refine_steps=args.refine_steps, replan_every=args.replan_every)
     except (FileNotFoundError, ValueError, TypeError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -266,6 +291,7 @@ def main(argv=None) -> int:
     tmp = args.out.with_name(args.out.name + ".tmp")
     tmp.write_text(json.dumps(res, indent=1))
     tmp.replace(args.out)  # atomic: a killed run never leaves a truncated result
+    partial.unlink(missing_ok=True)
     rates = " ".join(f"t{k}={v['success_rate']:.2f}" for k, v in res["per_task"].items())
     print(f"overall success {res['overall_success']:.3f} ({rates}); plan call {res['plan_call_ms']:.0f} ms; "
           f"{res['wall_time_s'] / 60:.1f} min with {res['workers']} worker(s); wrote {args.out}")

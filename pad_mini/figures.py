@@ -22,6 +22,7 @@ Contents, by notebook:
         ``plot_success_bars``
     06  ``plot_success_bars``, ``plot_episode_lengths``, ``PAPER_PAD``, ``PAPER_STEPS``
     make figures  ``main``, ``record_episode`` (one filmed episode with its lambda trace)
+    make reproduce  ``plot_training_curve`` (one run's losses and learning rate, phases marked)
 """
 from __future__ import annotations
 
@@ -462,6 +463,26 @@ def fig_training_curves(data: Path):
     if not logs:
         return None, f"no training log in {data}/checkpoints/"
     return plot_training_logs(logs), f"logs of {', '.join(logs)}"
+
+
+def plot_training_curve(log_path, train_cfg, title: str = ""):
+    """One run's learning curve: the last refinement step's smooth-L1 (Alg. 1 line 12, on the logged
+    batch, with the phase's loss weights) and the learning rate, with the recipe's phase boundaries."""
+    from .plots import read_log
+
+    rows = read_log(log_path)
+    step = np.array([r["step"] for r in rows])
+    last = max(k for k in rows[-1] if k.startswith("loss_step"))
+    fig, (ax_l, ax_r) = plt.subplots(1, 2, figsize=(12, 3.8))
+    ax_l.plot(step, [r[last] for r in rows], lw=0.8)
+    ax_l.set(yscale="log", xlabel="update", ylabel=f"{last} (weighted as in training)", title=title)
+    ax_r.plot(step, [r["lr"] for r in rows], lw=1.0)
+    ax_r.set(yscale="log", xlabel="update", ylabel="learning rate", title="schedule (cosine per phase)")
+    for end in np.cumsum([ph.steps for ph in train_cfg.schedule()])[:-1]:
+        for ax in (ax_l, ax_r):
+            ax.axvline(end, color="0.6", ls="--", lw=0.8)
+    fig.tight_layout()
+    return fig
 
 
 def record_episode(agent, env_name: str, task: int, seed: int, render_every: int = 20) -> dict:

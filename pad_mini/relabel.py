@@ -90,8 +90,10 @@ class WindowSampler:
         n_starts = torch.as_tensor(lengths[keep] - H * s, dtype=torch.float64)
         self.weights = n_starts / n_starts.sum()                         # episodes weighted by windows
 
-    def sample(self, batch: int, gen: torch.Generator) -> Windows:
+    def sample(self, batch: int, gen: torch.Generator, goal_lo: int | None = None) -> Windows:
+        """``goal_lo``: G's lower end for this batch (default: the model's ``goal_lo``)."""
         cfg = self.cfg
+        goal_lo = cfg.goal_lo if goal_lo is None else goal_lo
         s, P_max, H = cfg.stride, cfg.max_past, cfg.horizon
         ep = torch.multinomial(self.weights, batch, replacement=True, generator=gen)   # (B,)
         a, b = self.bounds[ep, 0], self.bounds[ep, 1]                                  # (B,), (B,)
@@ -105,7 +107,7 @@ class WindowSampler:
         past_idx = t[:, None] - back * s                                               # (B, P_max)
         fut_idx = t[:, None] + torch.arange(1, H + 1)[None, :] * s                     # (B, H)
         lam = torch.rand(batch, generator=gen)                                         # (B,)
-        G = goal_index(lam, cfg.goal_lo, H)                                            # (B,) in [G_lo, H]
+        G = goal_index(lam, goal_lo, H)                                                # (B,) in [G_lo, H]
         goal_idx = t + G * s                                                           # (B,)
         act_idx = t[:, None, None] + (torch.arange(H)[:, None] * s + torch.arange(s)[None, :])[None]  # (B, H, s)
         return Windows(past=self.obs[past_idx], future=self.obs[fut_idx], goal=self.obs[goal_idx],

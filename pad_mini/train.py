@@ -2,8 +2,8 @@
 
 CLI::
 
-    python -m pad_mini.train --dataset data/datasets/cube-single-play-v0.npz --preset cpu \\
-        --out data/checkpoints/NAME.pt [--steps 20000] [--resume]
+    python -m pad_mini.train --dataset data/datasets/cube-single-play-v0.npz --preset cpu-play \\
+        --out data/checkpoints/NAME.pt [--seed 0] [--resume]
 
 The log (one JSON object per line) goes to ``NAME.log.jsonl`` beside the checkpoint.
 """
@@ -22,6 +22,7 @@ import torch.nn.functional as F
 from . import data as data_mod
 from .checkpoint import FORMAT, config_of, default_device, load_raw, save_atomic
 from .config import PaDConfig, preset
+from .cores import free_cores
 from .model import PaD, InverseDynamics
 from .normalize import Normalizer
 from .refine import refine
@@ -52,17 +53,20 @@ def latent_loss(z, z_clean, first_weight: float = 1.0, goal_weight: float = 1.0,
 
 
 def pad_loss(model: PaD, norm: Normalizer, w: Windows, gen: torch.Generator, steps: int, device,
-             with_stats: bool = False, first_weight: float = 1.0, goal_weight: float = 1.0):
+             with_stats: bool = False, first_weight: float = 1.0, goal_weight: float = 1.0,
+             goal_lo: int | None = None):
     """Alg. 1: corrupt, refine T steps (second order), sum of smooth-L1 to z_clean.
 
-    Returns ``(loss, stats, z_past, z_clean)``; ``stats`` holds per-step losses (and, with
+    ``goal_lo``: the G_lo the windows were drawn with (default: the model's). Returns
+    ``(loss, stats, z_past, z_clean)``; ``stats`` holds per-step losses (and, with
     ``with_stats``, the energy gap E(z^T) - E(z_clean) and the identity loss).
     """
     z_past, z_clean, goal, lam = encode_windows(model, norm, w, device)
     z0, _ = corrupt(z_clean, gen)                                       # Alg. 1 lines 4-6
     ref = refine(model, z0, z_past, goal, lam, steps, create_graph=True)  # Alg. 1 lines 8-14
     mc = model.cfg
-    goal_pos = (goal_index(lam, mc.goal_lo, mc.horizon) - 1).clamp(0, mc.horizon - 1)   # (B,) G - 1, Sec. 4.3
+    lo = mc.goal_lo if goal_lo is None else goal_lo
+    goal_pos = (goal_index(lam, lo, mc.horizon) - 1).clamp(0, mc.horizon - 1)   # (B,) G - 1, Sec. 4.3
     step_losses = [latent_loss(z, z_clean, first_weight, goal_weight, goal_pos)
                    for z in ref.latents[1:]]                            # Alg. 1 line 12
     loss = torch.stack(step_losses).sum()
@@ -97,14 +101,14 @@ def idm_refined_loss(model: PaD, idm: InverseDynamics, z_past, goal, lam, action
 
 
 def make_optimizers(model: PaD, idm: InverseDynamics, cfg: PaDConfig):
-    """AdamW; eta, biases and norm gains in a group without weight decay; cosine schedule (App. B)."""
+    """AdamW; eta, biases and norm gains in a group without weight decay (App. B). The learning rate
+    is set before every update from ``TrainConfig.lr_at`` (cosine per phase)."""
     decay, no_decay = [], []
     for name, p in model.named_parameters():
         (decay if p.ndim >= 2 and name != "energy.pos" else no_decay).append(p)
     opt = torch.optim.AdamW([{"params": decay, "weight_decay": cfg.train.weight_decay},
                              {"params": no_decay, "weight_decay": 0.0}], lr=cfg.train.lr)
-    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=cfg.train.steps, eta_min=cfg.train.lr_min)
-    return opt, sched, torch.optim.Adam(idm.parameters(), lr=cfg.train.idm_lr)
+    return opt, torch.optim.Adam(idm.parameters(), lr=cfg.train.idm_lr)
 
 
 class Trainer:
@@ -124,7 +128,7 @@ class Trainer:
         torch.manual_seed(seed)
         self.model = PaD(cfg).to(self.device)
         self.idm = InverseDynamics(cfg.model).to(self.device)
-        self.opt, self.sched, self.idm_opt = make_optimizers(self.model, self.idm, cfg)
+        self.opt, self.idm_opt = make_optimizers(self.model, self.idm, cfg)
         self.gen = torch.Generator().manual_seed(seed)
         self.seed, self.step, self.idm_step, self.wall = seed, 0, 0, 0.0
         self.log_path = self.out.with_suffix(".log.jsonl")
@@ -133,7 +137,7 @@ class Trainer:
     def state(self) -> dict:
         return {"format": FORMAT, "config": self.cfg.to_dict(), "model": self.model.state_dict(),
                 "idm": self.idm.state_dict(), "optimizer": self.opt.state_dict(),
-                "scheduler": self.sched.state_dict(), "idm_optimizer": self.idm_opt.state_dict(),
+                "idm_optimizer": self.idm_opt.state_dict(),
                 "normalizer": self.norm.state_dict(), "step": self.step, "idm_step": self.idm_step,
                 "rng": self.gen.get_state(), "seed": self.seed, "wall_time_s": self.wall,
                 "dataset": self.dataset_path, "dataset_fingerprint": self.dataset_fingerprint,
@@ -164,7 +168,6 @@ class Trainer:
         self.model.load_state_dict(ck["model"])
         self.idm.load_state_dict(ck["idm"])
         self.opt.load_state_dict(ck["optimizer"])
-        self.sched.load_state_dict(ck["scheduler"])
         self.idm_opt.load_state_dict(ck["idm_optimizer"])
         self.norm = Normalizer.from_state_dict(ck["normalizer"])
         self.gen.set_state(ck["rng"])
@@ -178,12 +181,14 @@ class Trainer:
     def train_step(self, with_stats: bool = False) -> dict:
         """Alg. 1 on one batch of relabeled windows, then one step of g on the same latents."""
         tc = self.cfg.train
+        phase, _ = tc.phase_at(self.step)                                 # this update's lr, weights, goals
         self.model.train()
-        w = self.sampler.sample(tc.batch_size, self.gen)
+        w = self.sampler.sample(tc.batch_size, self.gen, phase.goal_min)
         where = f"at step {self.step + 1}; the last good checkpoint is {self.out} (step <= {self.step})"
         try:
             loss, stats, z_past, z_clean = pad_loss(self.model, self.norm, w, self.gen, tc.refine_steps,
-                                                    self.device, with_stats, tc.first_weight, tc.goal_weight)
+                                                    self.device, with_stats, phase.first_weight,
+                                                    phase.goal_weight, phase.goal_min)
         except FloatingPointError as e:  # a non-finite inner gradient (refine_step)
             raise FloatingPointError(f"{e} {where}") from None
         if not torch.isfinite(loss):
@@ -191,15 +196,17 @@ class Trainer:
         self.opt.zero_grad(set_to_none=True)
         loss.backward()
         gnorm = torch.nn.utils.clip_grad_norm_(self.model.parameters(), tc.grad_clip)
+        lr = tc.lr_at(self.step)
+        for group in self.opt.param_groups:
+            group["lr"] = lr
         self.opt.step()
-        self.sched.step()
         l_idm = idm_loss(self.idm, z_past, z_clean, w.actions.to(self.device))   # Sec. 4.5
         self.idm_opt.zero_grad(set_to_none=True)
         l_idm.backward()
         self.idm_opt.step()
         self.step += 1
         stats.update(loss=loss.item(), idm_loss=l_idm.item(), grad_norm=float(gnorm),
-                     eta=self.model.eta.item(), lr=self.sched.get_last_lr()[0])
+                     eta=self.model.eta.item(), lr=lr)
         return stats
 
     def idm_finetune_step(self) -> float:
@@ -269,8 +276,9 @@ def train(cfg: PaDConfig, dataset, out, seed: int = 0, resume: bool = False, dev
           stop_at: int | None = None, progress: bool = True, callback=None, threads: int | None = 1) -> Trainer:
     """Python entry point (notebooks, tests): build a Trainer, optionally resume ``out``, run.
 
-    ``threads``: torch's intra-op threads for this process (1: measured fastest per core when the
-    other core is busy, ``tests/benchmarks/train_throughput.py``; None leaves torch's default)."""
+    ``threads``: torch's intra-op threads for this process (None leaves torch's default). Measured in
+    ``tests/benchmarks/train_throughput.py``: two threads train 1.73x faster than one on an idle
+    2-core machine (faster than two gloo processes), but wait on each other when a core is busy."""
     if threads is not None:
         torch.set_num_threads(threads)
     if not resume and Path(out).exists():
@@ -285,9 +293,10 @@ def train(cfg: PaDConfig, dataset, out, seed: int = 0, resume: bool = False, dev
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m pad_mini.train", description="Train PaD (Alg. 1) and g.")
     ap.add_argument("--dataset", required=True, type=Path)
-    ap.add_argument("--preset", default="cpu", help="paper, cpu, cpu-wide or tiny (pad_mini/config.py)")
+    ap.add_argument("--preset", default="cpu-play", help="cpu-play, cpu-noisy, paper or tiny (pad_mini/config.py)")
     ap.add_argument("--out", required=True, type=Path)
-    ap.add_argument("--steps", type=int, default=None, help="gradient updates (default: the preset's)")
+    ap.add_argument("--steps", type=int, default=None,
+                    help="gradient updates of a single-phase preset (paper, tiny; default: the preset's)")
     ap.add_argument("--batch-size", type=int, default=None)
     ap.add_argument("--lr", type=float, default=None, help="peak learning rate (default: the preset's)")
     ap.add_argument("--lr-min", type=float, default=None, help="end of the cosine decay (default: the preset's)")
@@ -297,13 +306,18 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0, help="initialisation and window draws")
     ap.add_argument("--resume", action="store_true", help="continue the run stored in --out")
     ap.add_argument("--stop-at", type=int, default=None, help="stop (with a checkpoint) at this step")
-    ap.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1)")
+    ap.add_argument("--threads", type=int, default=None,
+                    help="torch CPU threads (default: 2 where two cores are free, else 1)")
     ap.add_argument("--device", default=None)
     args = ap.parse_args(argv)
     try:
         cfg = preset(args.preset)
         over = {k: v for k, v in dict(steps=args.steps, batch_size=args.batch_size, lr=args.lr,
                                       lr_min=args.lr_min, refine_steps=args.refine_steps).items() if v is not None}
+        if cfg.train.phases and {"steps", "lr", "lr_min"} & set(over):
+            raise ValueError(f"preset {cfg.name!r} trains in {len(cfg.train.phases)} phases of its own "
+                             f"({cfg.train.steps} updates): --steps, --lr and --lr-min set single-phase runs; "
+                             "stop it early with --stop-at N")
         if args.lr is not None and args.lr_min is None:
             over["lr_min"] = min(cfg.train.lr_min, args.lr)
         cfg = replace(cfg, train=replace(cfg.train, **over))
@@ -311,10 +325,10 @@ def main(argv=None) -> int:
             cfg = replace(cfg, plan=replace(cfg.plan, refine_steps=args.refine_steps))
         if args.no_projector:
             cfg = replace(cfg, model=replace(cfg.model, use_projector=False))
-        if args.threads < 1:
+        if args.threads is not None and args.threads < 1:
             raise ValueError(f"--threads must be at least 1, got {args.threads}")
         tr = train(cfg, args.dataset, args.out, args.seed, args.resume, args.device, args.stop_at,
-                   threads=args.threads)
+                   threads=free_cores() if args.threads is None else args.threads)
     except (FileNotFoundError, FileExistsError, ValueError, FloatingPointError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -8,7 +8,7 @@ from pad_mini.config import preset
 
 
 def test_lambda_and_steps_are_inverse():
-    cfg = preset("cpu").model
+    cfg = preset("cpu-play").model
     lam = np.linspace(0, 1, 11)
     np.testing.assert_allclose(fg.steps_to_lambda(fg.lambda_to_steps(lam, cfg), cfg), lam)
     assert fg.lambda_to_steps(0, cfg) == cfg.stride * cfg.goal_lo                  # Sec. 4.3: G = G_lo at lambda 0

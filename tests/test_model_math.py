@@ -37,19 +37,19 @@ def test_paper_preset_is_almost_6_5M_parameters():
     assert 120_000 < proj < 140_000  # "130K-parameter projector" (Fig. 2)
 
 
-def test_cpu_wide_preset_widens_the_cpu_preset_and_nothing_else(small_dataset, tmp_path):
-    """The noisy model's preset: d 64, width 256, conv strides (2, 1); the cpu training settings unchanged."""
+def test_noisy_recipe_widens_the_play_architecture_and_nothing_else(small_dataset, tmp_path):
+    """The noisy preset: d 64, width 256, conv strides (2, 1); horizon, stride, batch and plan as play."""
     from pad_mini.train import Trainer
 
-    cpu, wide = preset("cpu"), preset("cpu-wide")
-    n_cpu, n_wide = PaD(cpu).num_parameters(), PaD(wide).num_parameters()
-    assert 1.9e6 < n_wide < 2.2e6 and n_cpu < 0.6e6  # "2.05M parameters against 0.52M"
-    assert (wide.model.latent_dim, wide.model.width, wide.model.conv_strides) == (64, 256, (2, 1))
+    play, noisy = preset("cpu-play"), preset("cpu-noisy")
+    n_play, n_noisy = PaD(play).num_parameters(), PaD(noisy).num_parameters()
+    assert 1.9e6 < n_noisy < 2.2e6 and n_play < 0.6e6  # "2.05M parameters against 0.52M"
+    assert (noisy.model.latent_dim, noisy.model.width, noisy.model.conv_strides) == (64, 256, (2, 1))
     same = ("horizon", "max_past", "stride", "n_blocks", "n_heads", "goal_dims", "mlp_ratio")
-    assert all(getattr(wide.model, k) == getattr(cpu.model, k) for k in same)
-    assert wide.train == cpu.train and wide.plan == cpu.plan
-    cfg = replace(wide, train=replace(wide.train, batch_size=4, steps=2, log_every=1))
-    tr = Trainer(cfg, small_dataset, tmp_path / "wide.pt")
+    assert all(getattr(noisy.model, k) == getattr(play.model, k) for k in same)
+    assert noisy.plan == play.plan and noisy.train.batch_size == play.train.batch_size
+    short = replace(noisy.train, phases=(), batch_size=4, steps=2, log_every=1)
+    tr = Trainer(replace(noisy, train=short), small_dataset, tmp_path / "wide.pt")
     assert math.isfinite(tr.train_step()["loss"])
 
 

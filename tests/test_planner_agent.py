@@ -87,6 +87,8 @@ def test_evaluate_one_short_episode_end_to_end(tiny_checkpoint, tmp_path):
     ep = res["per_task"]["3"]["episodes"][0]
     assert 1 <= ep["length"] <= 200 and isinstance(ep["success"], bool)
     assert 0.0 <= ep["min_reach"] < 10.0 and 0 <= ep["contact_steps"] <= ep["length"]
+    steps = [t for t, _ in ep["lambda_chosen"]]            # one entry per plan call: every N*s = 8 steps
+    assert steps == list(range(0, ep["length"], 8)) and all(0 <= l <= 1 for _, l in ep["lambda_chosen"])
     assert res["per_task"]["3"]["contact_rate"] == float(ep["contact_steps"] > 0)
     assert res["overall_success"] == res["per_task"]["3"]["success_rate"]
     assert res["plan_calls"] > 0 and res["git_commit"] and res["config"]["name"] == "tiny"
@@ -103,6 +105,21 @@ def test_two_workers_give_the_same_episodes_as_one(tiny_checkpoint):
     for t in ("1", "4"):
         assert one["per_task"][t]["episodes"] == two["per_task"][t]["episodes"]
     assert one["overall_success"] == two["overall_success"] and one["plan_calls"] == two["plan_calls"]
+
+
+def test_an_interrupted_evaluation_resumes_with_the_same_episodes(tiny_checkpoint, tmp_path):
+    """A protocol read killed after its first batch, run again, reads only the missing batches and
+    gives the uninterrupted read's episodes; another plan setting ignores what the file holds."""
+    kw = dict(episodes=2, tasks=[1, 2], n_envs=2, progress=False, num_candidates=8, replan_every=8, workers=1)
+    whole = evaluate(tiny_checkpoint[0], **kw)
+    partial = tmp_path / "res.json.partial.jsonl"
+    evaluate(tiny_checkpoint[0], partial=partial, **dict(kw, tasks=[1]))      # "killed" after task 1
+    resumed = evaluate(tiny_checkpoint[0], partial=partial, **kw)
+    assert resumed["resumed_batches"] == 1
+    for t in ("1", "2"):
+        assert resumed["per_task"][t]["episodes"] == whole["per_task"][t]["episodes"]
+    other = evaluate(tiny_checkpoint[0], partial=partial, **dict(kw, tasks=[1], num_candidates=4))
+    assert other["resumed_batches"] == 0
 
 
 @pytest.mark.skipif(not SHIPPED, reason="no shipped checkpoint in data/checkpoints")

@@ -41,7 +41,7 @@ def fake_episodes(lengths):
 
 
 def test_windows_never_cross_episode_ends():
-    cfg = preset("cpu").model  # stride 4, P_max 4, H 24: a window spans 109 rows
+    cfg = preset("cpu-play").model  # stride 4, P_max 4, H 24: a window spans 109 rows
     obs, act, bounds = fake_episodes([120, 200, 50, 150])  # the 50-row episode is too short
     w = WindowSampler(obs, act, bounds, cfg).sample(4000, torch.Generator().manual_seed(0))
     ep = w.future[:, :, 0]

@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from pad_mini.checkpoint import load_models, load_raw
-from pad_mini.config import preset
+from pad_mini.config import Phase, preset
 from pad_mini.refine import refine
 from pad_mini.relabel import corrupt
 from pad_mini.train import encode_windows, main, train
@@ -55,8 +55,11 @@ def test_checkpoint_round_trip(tiny_checkpoint):
 
 
 def test_resume_gives_the_same_losses(small_dataset, tmp_path):
+    """A staged run (two phases, the second with its own weights and goals) stopped inside its
+    second phase and resumed gives the uninterrupted run's losses and weights."""
     cfg = preset("tiny")
-    cfg = replace(cfg, train=replace(cfg.train, steps=40, log_every=10, idm_final_steps=10))
+    phases = (Phase(15, 1e-3, 1e-4), Phase(25, 5e-4, 5e-5, first_weight=4.0, goal_weight=3.0, goal_min=1))
+    cfg = replace(cfg, train=replace(cfg.train, steps=40, log_every=5, idm_final_steps=10, phases=phases))
     a = train(cfg, small_dataset, tmp_path / "a.pt", progress=False)
     train(cfg, small_dataset, tmp_path / "b.pt", progress=False, stop_at=20)   # interrupted...
     b = train(cfg, small_dataset, tmp_path / "b.pt", progress=False, resume=True)  # ...and resumed
@@ -69,6 +72,41 @@ def test_resume_gives_the_same_losses(small_dataset, tmp_path):
                 assert ra[k] == rb[k], (ra["step"], k)
     for x, y in zip(a.model.parameters(), b.model.parameters()):
         assert torch.equal(x, y)
+    lr = {r["step"]: r["lr"] for r in la if r["phase"] == "pad"}
+    assert lr[5] < 1e-3 and lr[15] == pytest.approx(1e-4, rel=0.1) and lr[20] > lr[15]   # restart at 15
+
+
+def test_phases_set_the_schedule_the_weights_and_the_goal_range():
+    """Cosine per phase, restarted at each phase's own peak; a phase's goal_min reaches the sampler."""
+    cfg = preset("cpu-noisy").train
+    starts = np.cumsum([0] + [p.steps for p in cfg.phases])[:-1]
+    for ph, s0 in zip(cfg.phases, starts):
+        assert cfg.lr_at(int(s0)) == pytest.approx(ph.lr)
+        assert cfg.lr_at(int(s0) + ph.steps // 2) == pytest.approx((ph.lr + ph.lr_min) / 2)
+        assert cfg.phase_at(int(s0))[0] is ph
+    assert cfg.steps == 36_000 and cfg.phase_at(35_999)[0].goal_min == 1
+    single = preset("paper").train
+    assert single.schedule() == (Phase(200_000, 3e-4, 3e-5),)                # App. B: one cosine
+    with pytest.raises(ValueError, match="differs from its phases"):
+        replace(cfg, steps=100)
+    with pytest.raises(ValueError, match="beyond the horizon"):
+        c = preset("tiny")
+        replace(c, train=replace(c.train, steps=5, phases=(Phase(5, 1e-3, 1e-4, goal_min=99),)))
+
+
+def test_sampler_draws_goals_from_the_phase_goal_range(small_dataset):
+    from pad_mini import data as data_mod
+    from pad_mini.relabel import WindowSampler, goal_index
+
+    cfg = preset("tiny").model
+    ds = data_mod.load(small_dataset)
+    sampler = WindowSampler(ds["observations"], ds["actions"], data_mod.episode_bounds(ds), cfg)
+    gen = torch.Generator().manual_seed(0)
+    for lo in (1, cfg.goal_lo):
+        w = sampler.sample(2000, gen, lo)
+        G = goal_index(w.lam, lo, cfg.horizon)                                  # (B,) latents ahead
+        assert int(G.min()) == lo and int(G.max()) == cfg.horizon
+        assert torch.equal(w.goal, torch.as_tensor(ds["observations"])[w.index + G * cfg.stride])
 
 
 
@@ -134,7 +172,7 @@ def test_goal_weight_weighs_each_windows_goal_latent(small_dataset, capsys):
     assert torch.allclose(latent_loss(z, z_clean, first_weight=4.0, goal_weight=5.0, goal_pos=torch.tensor([2, 1])),
                           torch.tensor(10 * per / (2 * (4 + 5 + 2))))
     from pad_mini import data as data_mod
-    from pad_mini.relabel import WindowSampler
+    from pad_mini.relabel import WindowSampler, goal_index
 
     cfg = preset("tiny")
     ds = data_mod.load(small_dataset)
@@ -154,7 +192,7 @@ def test_resume_refuses_other_settings_a_weights_only_file_and_another_split(tin
     path, _ = tiny_checkpoint
     copy = tmp_path / "copy.pt"
     copy.write_bytes(path.read_bytes())
-    assert main(["--dataset", str(small_dataset), "--preset", "cpu", "--out", str(copy), "--resume"]) == 2
+    assert main(["--dataset", str(small_dataset), "--preset", "cpu-play", "--out", str(copy), "--resume"]) == 2
     assert "preset 'tiny'" in capsys.readouterr().err
     assert main(["--dataset", str(small_dataset), "--preset", "tiny", "--steps", "300", "--seed", "3",
                  "--out", str(copy), "--resume"]) == 2
@@ -164,7 +202,7 @@ def test_resume_refuses_other_settings_a_weights_only_file_and_another_split(tin
     assert main(["--dataset", str(other), "--preset", "tiny", "--steps", "300", "--out", str(copy), "--resume"]) == 2
     assert "fingerprint" in capsys.readouterr().err
     ck = load_raw(copy)
-    for k in ("optimizer", "scheduler", "idm_optimizer", "rng"):
+    for k in ("optimizer", "idm_optimizer", "rng"):
         del ck[k]
     torch.save(ck, copy)
     assert main(["--dataset", str(small_dataset), "--preset", "tiny", "--steps", "300", "--out", str(copy), "--resume"]) == 2

@@ -1,6 +1,6 @@
 """Benchmark the PaD training step (Alg. 1, second order) per preset (not a test).
 
-    .venv/bin/python tests/benchmarks/train_throughput.py [--presets cpu cpu-wide] [--reps 5] [--profile]
+    .venv/bin/python tests/benchmarks/train_throughput.py [--presets cpu-play cpu-noisy] [--reps 5] [--profile]
 
 For each preset, in one run (so the ratios hold on a shared machine):
 - samples/s of ``pad_mini.train.pad_loss`` + backward + AdamW step with 1 torch thread and with 2;
@@ -69,8 +69,9 @@ class Step:
 
     def __call__(self, reduce=None):
         tc = self.cfg.train
+        ph = tc.schedule()[-1]                          # the recipe's last phase: its loss weights
         loss, *_ = pad_loss(self.model, self.norm, self.w, self.gen, tc.refine_steps, "cpu",
-                            first_weight=tc.first_weight, goal_weight=tc.goal_weight)
+                            first_weight=ph.first_weight, goal_weight=ph.goal_weight)
         self.opt.zero_grad(set_to_none=True)
         loss.backward()
         if reduce is not None:
@@ -119,7 +120,7 @@ def two_process_seconds(name: str, B: int, reps: int) -> float:
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--presets", nargs="+", default=["cpu", "cpu-wide"])
+    ap.add_argument("--presets", nargs="+", default=["cpu-play", "cpu-noisy"])
     ap.add_argument("--reps", type=int, default=5)
     ap.add_argument("--profile", action="store_true", help="print torch.profiler's table of one step")
     a = ap.parse_args()

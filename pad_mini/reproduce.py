@@ -1,0 +1,134 @@
+"""One command per shipped model: dataset, training, g, the protocol read and the learning curve.
+
+    python -m pad_mini.reproduce --dataset play --seed 0      # make reproduce DATASET=play SEED=0
+    python -m pad_mini.reproduce --dataset noisy --seed 0
+
+Stages, each skipped when its output is complete and resumed when it is not (run the same command
+again after an interruption):
+
+1. ``data/datasets/cube-single-{play,noisy}-v0.npz``: regenerated with OGBench's oracles if missing
+   (1000 episodes, seed 0, two worker processes);
+2. ``data/checkpoints/pad_cpu-{play,noisy}_seed{N}.pt``: the recipe preset ``cpu-play`` / ``cpu-noisy``
+   trained from scratch with training seed N, then g's final steps (``pad_mini.train``; a checkpoint
+   every few minutes);
+3. ``data/results/cpu-{play,noisy}-seed{N}-evalseed{E}.json``: the OGBench protocol, 5 tasks x 20
+   episodes, eval seed E (0: the reported number; 1000 and up: the selection set);
+4. ``data/results/cpu-{play,noisy}-seed{N}-curve.png``: the learning curve, phases marked.
+
+Two runs side by side (one per core) take ``--threads 1`` each.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from . import data as data_mod
+from .checkpoint import load_raw
+from .config import preset
+from .cores import free_cores
+
+RECIPES = {"play": "cpu-play", "noisy": "cpu-noisy"}
+
+
+def paths(dataset: str, seed: int, eval_seed: int, root: Path = Path("data")) -> dict:
+    name = RECIPES[dataset]
+    return dict(dataset=root / "datasets" / f"cube-single-{dataset}-v0.npz",
+                checkpoint=root / "checkpoints" / f"pad_{name}_seed{seed}.pt",
+                result=root / "results" / f"{name}-seed{seed}-evalseed{eval_seed}.json",
+                curve=root / "results" / f"{name}-seed{seed}-curve.png")
+
+
+def trained(path: Path, cfg) -> bool:
+    """True when ``path`` holds a finished run of ``cfg``: every update and g's final steps."""
+    if not path.exists():
+        return False
+    ck = load_raw(path)
+    return ck["step"] >= cfg.train.steps and ck.get("idm_step", 0) >= cfg.train.idm_final_steps
+
+
+def stage(n: int, what: str) -> None:
+    print(f"[{n}/4] {what}", flush=True)
+
+
+def reproduce(dataset: str, seed: int = 0, eval_seed: int = 0, threads: int | None = None,
+              workers: int | None = None, root: Path = Path("data"), episodes: int = 20,
+              progress: bool = True, cfg=None) -> dict:
+    """Run the four stages for one recipe and training seed; return the protocol's result dict.
+    ``cfg`` replaces the recipe preset (tests train the tiny preset through the same stages)."""
+    from .evaluate import evaluate
+    from .train import train
+
+    if dataset not in RECIPES:
+        raise ValueError(f"unknown dataset {dataset!r}; choose one of {', '.join(RECIPES)}")
+    p = paths(dataset, seed, eval_seed, root)
+    cfg = cfg or preset(RECIPES[dataset])
+    t0 = time.time()
+
+    stage(1, f"dataset {p['dataset']}")
+    if p["dataset"].exists():
+        data_mod.validate_file(p["dataset"])
+    elif data_mod.main(["generate", "--dataset", f"cube-single-{dataset}-v0", "--episodes", "1000",
+                        "--seed", "0", "--out", str(p["dataset"]), "--workers", "2"]) != 0:  # data/README.md's command
+        raise ValueError(f"generating {p['dataset']} failed (its error is above)")
+
+    stage(2, f"train {cfg.name} with seed {seed} -> {p['checkpoint']}")
+    if trained(p["checkpoint"], cfg):
+        print(f"    {p['checkpoint']} is complete", flush=True)
+    else:
+        train(cfg, p["dataset"], p["checkpoint"], seed=seed, resume=p["checkpoint"].exists(),
+              progress=progress, threads=free_cores() if threads is None else threads)
+
+    stage(3, f"protocol, eval seed {eval_seed} -> {p['result']}")
+    if p["result"].exists():
+        res = json.loads(p["result"].read_text())
+        print(f"    {p['result']} exists", flush=True)
+    else:
+        partial = p["result"].with_name(p["result"].name + ".partial.jsonl")
+        res = evaluate(p["checkpoint"], episodes=episodes, seed=eval_seed, partial=partial,
+                       workers=free_cores() if workers is None else workers, progress=progress)
+        res["command"] = (f"python -m pad_mini.reproduce --dataset {dataset} --seed {seed} "
+                          f"--eval-seed {eval_seed}")
+        p["result"].parent.mkdir(parents=True, exist_ok=True)
+        tmp = p["result"].with_name(p["result"].name + ".tmp")
+        tmp.write_text(json.dumps(res, indent=1))
+        tmp.replace(p["result"])
+        partial.unlink(missing_ok=True)
+
+    stage(4, f"learning curve -> {p['curve']}")
+    import matplotlib.pyplot as plt
+
+    from .figures import plot_training_curve  # plotting only here: the method never imports it
+
+    fig = plot_training_curve(p["checkpoint"].with_suffix(".log.jsonl"), cfg.train, title=p["checkpoint"].stem)
+    fig.savefig(p["curve"], dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    print(f"overall success {res['overall_success']:.2f} on eval seed {eval_seed} "
+          f"(training {res['train_wall_time_s'] / 60:.0f} min; this command {(time.time() - t0) / 60:.0f} min)")
+    return res
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m pad_mini.reproduce", description=__doc__.split("\n")[0])
+    ap.add_argument("--dataset", required=True, help="play or noisy")
+    ap.add_argument("--seed", type=int, default=0, help="training seed (initialisation, window draws)")
+    ap.add_argument("--eval-seed", type=int, default=0, help="0: the reported read; >= 1000: selection set")
+    ap.add_argument("--threads", type=int, default=None,
+                    help="torch threads for training (default: 2 where two cores are free, else 1)")
+    ap.add_argument("--workers", type=int, default=None, help="evaluation processes (default as --threads)")
+    args = ap.parse_args(argv)
+    try:
+        for flag, v in (("--threads", args.threads), ("--workers", args.workers)):
+            if v is not None and v < 1:
+                raise ValueError(f"{flag} must be at least 1, got {v}")
+        reproduce(args.dataset, args.seed, args.eval_seed, args.threads, args.workers)
+    except (FileNotFoundError, FileExistsError, ValueError, FloatingPointError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

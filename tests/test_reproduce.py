@@ -1,0 +1,44 @@
+"""The one-command recipe (pad_mini.reproduce) through all four stages, on the tiny preset."""
+import json
+from dataclasses import replace
+
+import pytest
+
+from pad_mini.config import Phase, preset
+from pad_mini.reproduce import RECIPES, main, paths, reproduce
+
+
+def test_recipes_are_the_two_cpu_presets_with_their_plan_setting():
+    for dataset, name in RECIPES.items():
+        cfg = preset(name)
+        assert cfg.train.phases and cfg.train.steps == sum(p.steps for p in cfg.train.phases)
+        assert cfg.plan.refine_steps == 8 and cfg.plan.num_candidates == 64   # stored with the model
+    assert preset("cpu-play").train.idm_latents == "refined" and preset("cpu-noisy").train.idm_latents == "encoded"
+
+
+def test_four_stages_run_then_resume_without_redoing_finished_work(small_dataset, tmp_path, capsys):
+    root = tmp_path / "data"
+    (root / "datasets").mkdir(parents=True)
+    (root / "datasets" / "cube-single-play-v0.npz").write_bytes(small_dataset.read_bytes())
+    tiny = preset("tiny")
+    cfg = replace(tiny, train=replace(tiny.train, steps=60, idm_final_steps=20, log_every=10,
+                                      phases=(Phase(40, 1e-3, 1e-4), Phase(20, 2e-4, 2e-5, first_weight=4.0))),
+                  plan=replace(tiny.plan, num_candidates=8, replan_every=8))
+    kw = dict(root=root, episodes=1, threads=1, workers=1, progress=False, cfg=cfg)
+    first = reproduce("play", seed=3, **kw)
+    p = paths("play", 3, 0, root)
+    assert p["checkpoint"].exists() and p["curve"].exists() and p["result"].exists()
+    assert json.loads(p["result"].read_text())["overall_success"] == first["overall_success"]
+    assert first["train_step"] == 60 and len(first["per_task"]) == 5
+    stamp = p["checkpoint"].stat().st_mtime_ns
+    p["result"].unlink()                                   # as if stopped during the protocol
+    capsys.readouterr()
+    again = reproduce("play", seed=3, **kw)
+    assert "is complete" in capsys.readouterr().out and p["checkpoint"].stat().st_mtime_ns == stamp
+    assert again["per_task"] == first["per_task"]          # the same episodes, read again
+
+
+def test_an_unknown_dataset_is_one_error_line(capsys):
+    assert main(["--dataset", "cube"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "unknown dataset 'cube'; choose one of play, noisy" in err[0]
