@@ -249,6 +249,17 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
         checkpoint_sha256=sha, resumed_batches=resumed)
 
 
+def write_result(res: dict, out: Path, partial=None) -> None:
+    """Write ``res`` to ``out`` atomically (a killed run never leaves a truncated file), then drop
+    the ``partial`` file of finished batches it no longer needs."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(out.name + ".tmp")
+    tmp.write_text(json.dumps(res, indent=1))
+    tmp.replace(out)
+    if partial is not None:
+        Path(partial).unlink(missing_ok=True)
+
+
 def _read_partial(path, key: str) -> list[dict]:
     """The batches a ``partial`` file holds for these settings (none if it is absent)."""
     if path is None or not Path(path).exists():
@@ -287,11 +298,7 @@ def main(argv=None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     res["command"] = command
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = args.out.with_name(args.out.name + ".tmp")
-    tmp.write_text(json.dumps(res, indent=1))
-    tmp.replace(args.out)  # atomic: a killed run never leaves a truncated result
-    partial.unlink(missing_ok=True)
+    write_result(res, args.out, partial)
     rates = " ".join(f"t{k}={v['success_rate']:.2f}" for k, v in res["per_task"].items())
     print(f"overall success {res['overall_success']:.3f} ({rates}); plan call {res['plan_call_ms']:.0f} ms; "
           f"{res['wall_time_s'] / 60:.1f} min with {res['workers']} worker(s); wrote {args.out}")

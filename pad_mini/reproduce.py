@@ -58,7 +58,7 @@ def reproduce(dataset: str, seed: int = 0, eval_seed: int = 0, threads: int | No
               progress: bool = True, cfg=None) -> dict:
     """Run the four stages for one recipe and training seed; return the protocol's result dict.
     ``cfg`` replaces the recipe preset (tests train the tiny preset through the same stages)."""
-    from .evaluate import evaluate
+    from .evaluate import evaluate, write_result
     from .train import train
 
     if dataset not in RECIPES:
@@ -91,11 +91,7 @@ def reproduce(dataset: str, seed: int = 0, eval_seed: int = 0, threads: int | No
                        workers=free_cores() if workers is None else workers, progress=progress)
         res["command"] = (f"python -m pad_mini.reproduce --dataset {dataset} --seed {seed} "
                           f"--eval-seed {eval_seed}")
-        p["result"].parent.mkdir(parents=True, exist_ok=True)
-        tmp = p["result"].with_name(p["result"].name + ".tmp")
-        tmp.write_text(json.dumps(res, indent=1))
-        tmp.replace(p["result"])
-        partial.unlink(missing_ok=True)
+        write_result(res, p["result"], partial)
 
     stage(4, f"learning curve -> {p['curve']}")
     import matplotlib.pyplot as plt
