@@ -3,7 +3,7 @@ PY        := .venv/bin/python
 STAMP     := .venv/.installed
 NOTEBOOKS := $(sort $(wildcard notebooks/*.ipynb))
 
-.PHONY: tutorial test lab bootstrap figures reproduce clean
+.PHONY: tutorial test lab bootstrap figures reproduce ablations clean
 
 bootstrap: $(STAMP)
 
@@ -48,6 +48,15 @@ SEED    ?= 0
 EVAL_SEED ?= 0
 reproduce: $(STAMP)
 	$(PY) -m pad_mini.reproduce --dataset $(DATASET) --seed $(SEED) --eval-seed $(EVAL_SEED) $(if $(THREADS),--threads $(THREADS) --workers $(THREADS),)
+
+# The paper's evaluation-only ablations on a shipped model (5 tasks x 20 episodes on eval seed 0
+# each): the replanning interval N (Fig. 6) and top-K. N = 1, K = 5 is the shipped read itself.
+ABLATE := data/checkpoints/pad_cpu_cube-single-$(DATASET).pt
+ablations: $(STAMP)
+	for n in 2 4 8; do $(PY) -m pad_mini.evaluate --checkpoint $(ABLATE) --seed 0 --replan-every $$n \
+	  --out data/results/$(DATASET)-evalseed0-N$$n.json || exit 1; done
+	for k in 1 20; do $(PY) -m pad_mini.evaluate --checkpoint $(ABLATE) --seed 0 --top-k $$k \
+	  --out data/results/$(DATASET)-evalseed0-K$$k.json || exit 1; done
 
 clean:
 	rm -rf build

@@ -20,7 +20,8 @@ Contents, by notebook:
         ``landscape_sweep``, ``plot_landscape_sweep``
     05  ``idm_check``, ``plot_idm``, ``plot_decoded_plan``, ``plot_lambda_over_episode``,
         ``plot_success_bars``
-    06  ``plot_success_bars``, ``plot_episode_lengths``, ``PAPER_PAD``, ``PAPER_STEPS``
+    06  ``plot_success_bars``, ``plot_episode_lengths``, ``PAPER_PAD``, ``PAPER_STEPS``,
+        ``lambda_vs_steps_left``, ``plot_lambda_vs_steps_left`` (lambda over all protocol episodes)
     make figures  ``main``, ``record_episode`` (one filmed episode with its lambda trace)
     make reproduce  ``plot_training_curve`` (one run's losses and learning rate, phases marked)
 """
@@ -375,6 +376,46 @@ def plot_lambda_over_episode(plan_steps, lam_chosen, length: int, cfg, success: 
     ax.invert_xaxis()                                                                      # time runs left to right
     ax.set(xlabel="env steps left until the episode ended", ylabel="λ", ylim=(-0.03, 1.03),
            title=f"one episode: {'success' if success else 'failure'} after {length} steps")
+    ax.legend(fontsize=8)
+    return ax
+
+
+def lambda_vs_steps_left(result: dict) -> dict:
+    """Paper Fig. 3 (left) in closed loop, over every successful episode of a protocol read: the
+    chosen lambda of each planning call against the env steps left until success. The paper's
+    "lambda decreases as the goal nears" predicts a positive rank correlation.
+
+    Returns the pooled Spearman rho (scipy) with its p-value and number of (lambda, steps) pairs,
+    and the number of episodes (with 3 or more calls) whose own rho is positive."""
+    from scipy.stats import spearmanr
+
+    pairs, per_episode = [], []
+    for task in result["per_task"].values():
+        for ep in task["episodes"]:
+            if not ep["success"] or "lambda_chosen" not in ep:
+                continue
+            left = [ep["length"] - t for t, _ in ep["lambda_chosen"]]
+            lam = [l for _, l in ep["lambda_chosen"]]
+            pairs += list(zip(left, lam))
+            if len(lam) >= 3 and len(set(lam)) > 1:
+                per_episode.append(spearmanr(left, lam).statistic)
+    if len(pairs) < 3:
+        raise ValueError("no lambda traces in this result: read it again with this version's evaluator")
+    left, lam = np.array(pairs).T
+    rho = spearmanr(left, lam)
+    return dict(rho=float(rho.statistic), p=float(rho.pvalue), pairs=len(pairs), left=left, lam=lam,
+                episodes=len(per_episode), episodes_positive=int(np.sum(np.array(per_episode) > 0)))
+
+
+def plot_lambda_vs_steps_left(stats: dict, cfg, ax=None, title: str = ""):
+    """The pooled pairs of ``lambda_vs_steps_left``, with the lambda that many steps would mean in training."""
+    ax = ax or plt.subplots(figsize=(7, 4))[1]
+    ax.scatter(stats["left"], stats["lam"], s=6, alpha=0.3, label="chosen λ at a planning call")
+    dd = np.linspace(0, stats["left"].max(), 100)
+    ax.plot(dd, np.clip(steps_to_lambda(dd, cfg), 0, 1), "--", c="k", label="λ matching the steps left")
+    ax.invert_xaxis()
+    ax.set(xlabel="env steps left until success", ylabel="chosen λ", ylim=(-0.03, 1.03),
+           title=f"{title} Spearman ρ = {stats['rho']:+.2f} over {stats['pairs']} calls")
     ax.legend(fontsize=8)
     return ax
 

@@ -15,7 +15,8 @@ again after an interruption):
    episodes, eval seed E (0: the reported number; 1000 and up: the selection set);
 4. ``data/results/cpu-{play,noisy}-seed{N}-curve.png``: the learning curve, phases marked.
 
-Two runs side by side (one per core) take ``--threads 1`` each.
+Two runs side by side (one per core) take ``--threads 1`` each. ``--no-projector`` trains the
+recipe without p (the ablation of Table 4); its files are named ``cpu-...-noproj``.
 """
 from __future__ import annotations
 
@@ -23,6 +24,7 @@ import argparse
 import json
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from . import data as data_mod
@@ -33,8 +35,8 @@ from .cores import free_cores
 RECIPES = {"play": "cpu-play", "noisy": "cpu-noisy"}
 
 
-def paths(dataset: str, seed: int, eval_seed: int, root: Path = Path("data")) -> dict:
-    name = RECIPES[dataset]
+def paths(dataset: str, seed: int, eval_seed: int, root: Path = Path("data"), projector: bool = True) -> dict:
+    name = RECIPES[dataset] + ("" if projector else "-noproj")
     return dict(dataset=root / "datasets" / f"cube-single-{dataset}-v0.npz",
                 checkpoint=root / "checkpoints" / f"pad_{name}_seed{seed}.pt",
                 result=root / "results" / f"{name}-seed{seed}-evalseed{eval_seed}.json",
@@ -55,16 +57,19 @@ def stage(n: int, what: str) -> None:
 
 def reproduce(dataset: str, seed: int = 0, eval_seed: int = 0, threads: int | None = None,
               workers: int | None = None, root: Path = Path("data"), episodes: int = 20,
-              progress: bool = True, cfg=None) -> dict:
+              progress: bool = True, cfg=None, projector: bool = True) -> dict:
     """Run the four stages for one recipe and training seed; return the protocol's result dict.
-    ``cfg`` replaces the recipe preset (tests train the tiny preset through the same stages)."""
+    ``cfg`` replaces the recipe preset (tests train the tiny preset through the same stages);
+    ``projector=False`` is the ablation of Table 4 (refinement without p)."""
     from .evaluate import evaluate, write_result
     from .train import train
 
     if dataset not in RECIPES:
         raise ValueError(f"unknown dataset {dataset!r}; choose one of {', '.join(RECIPES)}")
-    p = paths(dataset, seed, eval_seed, root)
+    p = paths(dataset, seed, eval_seed, root, projector)
     cfg = cfg or preset(RECIPES[dataset])
+    if not projector:
+        cfg = replace(cfg, name=cfg.name + "-noproj", model=replace(cfg.model, use_projector=False))
     t0 = time.time()
 
     stage(1, f"dataset {p['dataset']}")
@@ -90,7 +95,7 @@ def reproduce(dataset: str, seed: int = 0, eval_seed: int = 0, threads: int | No
         res = evaluate(p["checkpoint"], episodes=episodes, seed=eval_seed, partial=partial,
                        workers=free_cores() if workers is None else workers, progress=progress)
         res["command"] = (f"python -m pad_mini.reproduce --dataset {dataset} --seed {seed} "
-                          f"--eval-seed {eval_seed}")
+                          f"--eval-seed {eval_seed}" + ("" if projector else " --no-projector"))
         write_result(res, p["result"], partial)
 
     stage(4, f"learning curve -> {p['curve']}")
@@ -114,12 +119,14 @@ def main(argv=None) -> int:
     ap.add_argument("--threads", type=int, default=None,
                     help="torch threads for training (default: 2 where two cores are free, else 1)")
     ap.add_argument("--workers", type=int, default=None, help="evaluation processes (default as --threads)")
+    ap.add_argument("--no-projector", action="store_true", help="the projector ablation (Table 4)")
     args = ap.parse_args(argv)
     try:
         for flag, v in (("--threads", args.threads), ("--workers", args.workers)):
             if v is not None and v < 1:
                 raise ValueError(f"{flag} must be at least 1, got {v}")
-        reproduce(args.dataset, args.seed, args.eval_seed, args.threads, args.workers)
+        reproduce(args.dataset, args.seed, args.eval_seed, args.threads, args.workers,
+                  projector=not args.no_projector)
     except (FileNotFoundError, FileExistsError, ValueError, FloatingPointError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -2,6 +2,7 @@
 import json
 
 import numpy as np
+import pytest
 
 from pad_mini import figures as fg
 from pad_mini.config import preset
@@ -36,3 +37,16 @@ def test_make_figures_reads_only_the_data_folder_it_is_given(tmp_path):
     assert fg.main(["--data", str(tmp_path), "--out", str(out), "--no-rollout"]) == 0
     assert sorted(p.name for p in out.glob("*.png")) == ["episode_lengths.png", "success_per_task.png",
                                                          "training_curves.png"]
+
+
+def test_lambda_against_steps_left_is_a_rank_correlation_over_successful_episodes():
+    """Two successes whose chosen lambda falls as the goal nears, one failure that is ignored."""
+    ep = lambda lams, ok=True: dict(success=ok, length=8 * len(lams),  # noqa: E731
+                                    lambda_chosen=[[8 * i, l] for i, l in enumerate(lams)])
+    res = {"per_task": {"1": {"episodes": [ep([0.9, 0.6, 0.4, 0.1]), ep([0.8, 0.7, 0.2]),
+                                           ep([0.1, 0.5, 0.9], ok=False)]}}}
+    st = fg.lambda_vs_steps_left(res)
+    assert st["pairs"] == 7 and st["episodes"] == 2 and st["episodes_positive"] == 2 and st["rho"] > 0.8
+    assert np.array_equal(np.sort(st["left"])[:2], [8, 8])     # the last call of each: 8 steps left
+    with pytest.raises(ValueError, match="no lambda traces"):
+        fg.lambda_vs_steps_left({"per_task": {"1": {"episodes": [dict(success=True, length=5)]}}})

@@ -14,6 +14,7 @@ def test_recipes_are_the_two_cpu_presets_with_their_plan_setting():
         assert cfg.train.phases and cfg.train.steps == sum(p.steps for p in cfg.train.phases)
         assert cfg.plan.refine_steps == 8 and cfg.plan.num_candidates == 64   # stored with the model
     assert preset("cpu-play").train.idm_latents == "refined" and preset("cpu-noisy").train.idm_latents == "encoded"
+    assert paths("noisy", 2, 0, projector=False)["checkpoint"].name == "pad_cpu-noisy-noproj_seed2.pt"
 
 
 def test_four_stages_run_then_resume_without_redoing_finished_work(small_dataset, tmp_path, capsys):
