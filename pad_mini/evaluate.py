@@ -192,16 +192,15 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
     commit, t_start = git_commit(), time.time()
     sha = hashlib.sha256(Path(checkpoint).read_bytes()).hexdigest()[:16]
     key = json.dumps(dict(sha=sha, env=env_name, seed=seed, n_envs=n_envs, planner=planner), sort_keys=True)
-    done = _read_partial(partial, key)
-    finished = {(r["task"], r["start"]) for r in done}
     jobs = [dict(checkpoint=str(checkpoint), device=device, gcbc=gcbc, bf16=bf16, overrides=overrides,
                  env=env_name, seed=seed, task=task, start=start, count=min(n_envs, episodes - start),
                  video_dir=str(video_dir) if video_dir is not None and start == 0 else None,
                  threads=1 if workers > 1 else threads)
             for task in tasks for start in range(0, episodes, n_envs)]
-    done = [r for r in done if (r["task"], r["start"]) in {(j["task"], j["start"]) for j in jobs}]
+    wanted = {(j["task"], j["start"]) for j in jobs}
+    done = [r for r in _read_partial(partial, key) if (r["task"], r["start"]) in wanted]   # finished before
     resumed = len(done)
-    jobs = [j for j in jobs if (j["task"], j["start"]) not in finished]
+    jobs = [j for j in jobs if (j["task"], j["start"]) not in {(r["task"], r["start"]) for r in done}]
     bar = tqdm(total=episodes * len(tasks), initial=sum(len(r["episodes"]) for r in done),
                desc=f"evaluate {Path(checkpoint).stem}", disable=not progress)
 

@@ -513,7 +513,7 @@ def plot_training_curve(log_path, train_cfg, title: str = ""):
 
     rows = read_log(log_path)
     step = np.array([r["step"] for r in rows])
-    last = max(k for k in rows[-1] if k.startswith("loss_step"))
+    last = max((k for k in rows[-1] if k.startswith("loss_step")), key=lambda k: int(k[len("loss_step"):]))
     fig, (ax_l, ax_r) = plt.subplots(1, 2, figsize=(12, 3.8))
     ax_l.plot(step, [r[last] for r in rows], lw=0.8)
     ax_l.set(yscale="log", xlabel="update", ylabel=f"{last} (weighted as in training)", title=title)
