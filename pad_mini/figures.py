@@ -5,7 +5,7 @@
 redraws the README's PNGs from the shipped results, logs and checkpoints (file locations
 are arguments, relative to the current directory):
 
-    success_per_task.png     results/{play,noisy}-evalseed0.json against the paper (Tables 1, 2)
+    success_per_task.png     the shipped files' reads (``results.shipped_read``) against the paper (Tables 1, 2)
     training_curves.png      checkpoints/pad_cpu_cube-single-{play,noisy}.log.jsonl
     episode_lengths.png      the same results (paper Fig. 5)
     rollout_strip.png        one closed-loop episode of the play checkpoint, rendered (about a minute)
@@ -471,8 +471,10 @@ def plot_episode_lengths(results: dict, ax=None):
 # ----------------------------------------------------------------------------------------------
 # make figures: the README's PNGs
 # ----------------------------------------------------------------------------------------------
-def _result(data: Path, kind: str, seed: int = 0) -> dict | None:
-    path = data / "results" / f"{kind}-evalseed{seed}.json"
+def _result(data: Path, kind: str) -> dict | None:
+    from .results import shipped_read
+
+    path = shipped_read(kind, root=data)
     return json.loads(path.read_text()) if path.exists() else None
 
 

@@ -16,19 +16,22 @@ again after an interruption):
 4. ``data/results/cpu-{play,noisy}-seed{N}-curve.png``: the learning curve, phases marked.
 
 Two runs side by side (one per core) take ``--threads 1`` each. ``--no-projector`` trains the
-recipe without p (the ablation of Table 4); its files are named ``cpu-...-noproj``.
+recipe without p (the ablation of Table 4); its files are named ``cpu-...-noproj``. ``--ship``
+then writes the run as the shipped ``data/checkpoints/pad_cpu_cube-single-{play,noisy}.pt`` (weights
+only) with its log (the shipped files are the training-seed-0 runs).
 """
 from __future__ import annotations
 
 import argparse
 import json
+import shutil
 import sys
 import time
 from dataclasses import replace
 from pathlib import Path
 
 from . import data as data_mod
-from .checkpoint import load_raw
+from .checkpoint import config_of, load_raw, save_atomic
 from .config import preset
 from .cores import free_cores
 
@@ -49,6 +52,25 @@ def trained(path: Path, cfg) -> bool:
         return False
     ck = load_raw(path)
     return ck["step"] >= cfg.train.steps and ck.get("idm_step", 0) >= cfg.train.idm_final_steps
+
+
+def shipped_path(dataset: str, root: Path = Path("data")) -> Path:
+    return root / "checkpoints" / f"pad_cpu_cube-single-{dataset}.pt"
+
+
+def ship(dataset: str, seed: int = 0, root: Path = Path("data")) -> Path:
+    """Write a finished run as the shipped file: everything but the optimizers' and the sampler's
+    state (which only resuming needs; a third of the size), and its training log beside it."""
+    src, dst = paths(dataset, seed, 0, root)["checkpoint"], shipped_path(dataset, root)
+    ck = load_raw(src)
+    cfg = config_of(ck)
+    if not trained(src, cfg):
+        raise ValueError(f"{src} is not finished (step {ck['step']} of {cfg.train.steps}); run reproduce first")
+    keep = {k: v for k, v in ck.items() if k not in ("optimizer", "idm_optimizer", "rng")}
+    save_atomic(dict(keep, shipped_from=src.name), dst)
+    shutil.copyfile(src.with_suffix(".log.jsonl"), dst.with_suffix(".log.jsonl"))
+    print(f"shipped {src} -> {dst}", flush=True)
+    return dst
 
 
 def stage(n: int, what: str) -> None:
@@ -120,13 +142,19 @@ def main(argv=None) -> int:
                     help="torch threads for training (default: 2 where two cores are free, else 1)")
     ap.add_argument("--workers", type=int, default=None, help="evaluation processes (default as --threads)")
     ap.add_argument("--no-projector", action="store_true", help="the projector ablation (Table 4)")
+    ap.add_argument("--ship", action="store_true",
+                    help="then write the run as data/checkpoints/pad_cpu_cube-single-DATASET.pt (weights only)")
     args = ap.parse_args(argv)
     try:
         for flag, v in (("--threads", args.threads), ("--workers", args.workers)):
             if v is not None and v < 1:
                 raise ValueError(f"{flag} must be at least 1, got {v}")
+        if args.ship and args.no_projector:
+            raise ValueError("--ship writes the recipe's shipped file; the projector ablation is not shipped")
         reproduce(args.dataset, args.seed, args.eval_seed, args.threads, args.workers,
                   projector=not args.no_projector)
+        if args.ship:
+            ship(args.dataset, args.seed)
     except (FileNotFoundError, FileExistsError, ValueError, FloatingPointError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

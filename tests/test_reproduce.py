@@ -3,9 +3,11 @@ import json
 from dataclasses import replace
 
 import pytest
+import torch
 
 from pad_mini.config import Phase, preset
-from pad_mini.reproduce import RECIPES, main, paths, reproduce
+from pad_mini.checkpoint import load_models, load_raw
+from pad_mini.reproduce import RECIPES, main, paths, reproduce, ship
 
 
 def test_recipes_are_the_two_cpu_presets_with_their_plan_setting():
@@ -37,6 +39,28 @@ def test_four_stages_run_then_resume_without_redoing_finished_work(small_dataset
     again = reproduce("play", seed=3, **kw)
     assert "is complete" in capsys.readouterr().out and p["checkpoint"].stat().st_mtime_ns == stamp
     assert again["per_task"] == first["per_task"]          # the same episodes, read again
+
+    shipped = ship("play", seed=3, root=root)              # --ship: weights only, the same model
+    assert shipped.name == "pad_cpu_cube-single-play.pt" and shipped.with_suffix(".log.jsonl").exists()
+    small, full = load_raw(shipped), load_raw(p["checkpoint"])
+    assert "optimizer" in full and not {"optimizer", "idm_optimizer", "rng"} & set(small)
+    assert small["shipped_from"] == p["checkpoint"].name and small["step"] == full["step"]
+    for a, b in zip(load_models(shipped)[1:3], load_models(p["checkpoint"])[1:3]):
+        for (k, x), (_, y) in zip(a.state_dict().items(), b.state_dict().items()):
+            assert torch.equal(x, y), k
+
+
+def test_an_unfinished_run_is_not_shipped(small_dataset, tmp_path):
+    root = tmp_path / "data"
+    (root / "datasets").mkdir(parents=True)
+    (root / "datasets" / "cube-single-play-v0.npz").write_bytes(small_dataset.read_bytes())
+    from pad_mini.train import train
+    tiny = preset("tiny")
+    train(replace(tiny, train=replace(tiny.train, steps=20, idm_final_steps=5)), root / "datasets" / "cube-single-play-v0.npz",
+          paths("play", 0, 0, root)["checkpoint"], seed=0, progress=False, stop_at=10)
+    with pytest.raises(ValueError, match="is not finished"):
+        ship("play", root=root)
+    assert not (root / "checkpoints" / "pad_cpu_cube-single-play.pt").exists()
 
 
 def test_an_unknown_dataset_is_one_error_line(capsys):

@@ -1,0 +1,43 @@
+import json
+
+import numpy as np
+
+from pad_mini.reproduce import paths
+from pad_mini.results import fmt, mean_std, overall, recipe_reads
+
+
+def write(root, dataset, seed, eval_seed, success, projector=True):
+    p = paths(dataset, seed, eval_seed, root=root, projector=projector)["result"]
+    p.parent.mkdir(parents=True, exist_ok=True)
+    p.write_text(json.dumps(dict(overall_success=success)))
+
+
+def test_recipe_reads_finds_only_the_existing_seeds_of_one_eval_seed(tmp_path):
+    write(tmp_path, "play", 0, 0, 0.9)
+    write(tmp_path, "play", 2, 0, 0.7)
+    write(tmp_path, "play", 1, 1000, 0.1)                 # the selection set: not a reported read
+    write(tmp_path, "play", 1, 0, 0.5, projector=False)   # the ablation: another recipe
+    reads = recipe_reads("play", root=tmp_path)
+    assert sorted(reads) == [0, 2]
+    np.testing.assert_allclose(overall(reads), [90.0, 70.0])
+    assert sorted(recipe_reads("play", eval_seed=1000, root=tmp_path)) == [1]
+    assert sorted(recipe_reads("play", root=tmp_path, projector=False)) == [1]
+    assert recipe_reads("noisy", root=tmp_path) == {}
+
+
+def test_mean_std_is_the_sample_std_and_cells_say_how_many_seeds():
+    m, s = mean_std([90.0, 70.0, 80.0])
+    assert m == 80.0 and abs(s - 10.0) < 1e-12            # ddof=1: sqrt((100 + 100 + 0) / 2)
+    assert np.isnan(mean_std([90.0])[1])
+    assert fmt([90.0, 70.0, 80.0]) == "80.0 ± 10.0 (3 seeds)"
+    assert fmt([89.0]) == "89 (1 seed)"
+    assert fmt([]) == "–"
+
+
+def test_the_shipped_read_is_the_seed_0_run_unless_an_earlier_files_read_is_kept(tmp_path):
+    from pad_mini.results import shipped_read
+
+    assert shipped_read("noisy", root=tmp_path).name == "cpu-noisy-seed0-evalseed0.json"
+    (tmp_path / "results").mkdir()
+    (tmp_path / "results" / "noisy-evalseed0.json").write_text("{}")
+    assert shipped_read("noisy", root=tmp_path).name == "noisy-evalseed0.json"
