@@ -3,8 +3,8 @@
     .venv/bin/python tests/benchmarks/plan_latency.py [--checkpoints A.pt B.pt] [--compile]
 
 For each checkpoint, in one run (so the ratios hold on a shared machine):
-- ms per environment of one batched call for 10 environments (the evaluator's batch), float32
-  eager (the old path) against bfloat16 autocast (``Planner.bf16``), and with ``--compile`` against
+- ms per environment of one batched call for 10 environments (the evaluator's batch), and its
+  achieved FLOP/s (``torch.utils.flop_counter``) as a share of a 2048^3 matmul's, float32 eager (the old path) against bfloat16 autocast (``Planner.bf16``), and with ``--compile`` against
   ``torch.compile`` of the energy (compile time printed separately: it is paid once per process);
 - whether the two paths choose the same plan on fixed inputs (same generator state);
 - one ``Agent.act`` planning call for one environment with 1 torch thread and with torch's default
@@ -19,6 +19,7 @@ import numpy as np
 import torch
 
 from pad_mini.agent import load_batch_agent
+from train_throughput import count_flops, timeit  # the sibling benchmark's FLOP counter (same folder)
 
 SHIPPED = ["data/checkpoints/pad_cpu_cube-single-play.pt", "data/checkpoints/pad_cpu_cube-single-noisy.pt"]
 E = 10  # environments per batched call (evaluate.PROTOCOL_BATCH)
@@ -59,6 +60,11 @@ def main():
     ap.add_argument("--compile", action="store_true", help="also time torch.compile of the energy")
     a = ap.parse_args()
     default_threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    n = 2048
+    x, y = torch.randn(n, n), torch.randn(n, n)
+    peak = 2 * n ** 3 / timeit(lambda: x @ y, 5)
+    print(f"one thread: 2048^3 matmul {peak / 1e9:.1f} GFLOP/s")
     for path in a.checkpoints:
         torch.set_num_threads(1)
         old = load_batch_agent(path, threads=1).planner
@@ -68,8 +74,11 @@ def main():
         past, goal = inputs(old.model.cfg)
         t_old = seconds_per_call(old, past, goal, a.reps)
         t_new = seconds_per_call(new, past, goal, a.reps)
+        flops = count_flops(lambda: old.plan(past, goal, record=False))
         print(f"  batched call, per env: float32 {1000 * t_old / E:.0f} ms, bfloat16 {1000 * t_new / E:.0f} ms "
               f"({t_old / t_new:.2f}x)")
+        print(f"  float32 call: {flops / 1e9:.0f} GFLOP, {flops / t_old / 1e9:.1f} GFLOP/s = {flops / t_old / peak:.0%} "
+              f"of matmul (a call's cost is its FLOPs: B x T x the energy's forward and input-gradient)")
         agree, dmax = same_plans(old, new, past, goal)
         print(f"  bfloat16 against float32 on fixed inputs: same chosen candidate in {agree:.0%} of {E} envs, "
               f"largest first-action difference {dmax:.3f}")
