@@ -19,10 +19,16 @@ def test_recipes_are_the_two_cpu_presets_with_their_plan_setting():
     assert paths("noisy", 2, 0, projector=False)["checkpoint"].name == "pad_cpu-noisy-noproj_seed2.pt"
 
 
-def test_four_stages_run_then_resume_without_redoing_finished_work(small_dataset, tmp_path, capsys):
+def data_root(small_dataset, tmp_path):
+    """A data folder holding the small dataset under the play recipe's name."""
     root = tmp_path / "data"
     (root / "datasets").mkdir(parents=True)
     (root / "datasets" / "cube-single-play-v0.npz").write_bytes(small_dataset.read_bytes())
+    return root
+
+
+def test_four_stages_run_then_resume_without_redoing_finished_work(small_dataset, tmp_path, capsys):
+    root = data_root(small_dataset, tmp_path)
     tiny = preset("tiny")
     cfg = replace(tiny, train=replace(tiny.train, steps=60, idm_final_steps=20, log_every=10,
                                       phases=(Phase(40, 1e-3, 1e-4), Phase(20, 2e-4, 2e-5, first_weight=4.0))),
@@ -51,9 +57,7 @@ def test_four_stages_run_then_resume_without_redoing_finished_work(small_dataset
 
 
 def test_an_unfinished_run_is_not_shipped(small_dataset, tmp_path):
-    root = tmp_path / "data"
-    (root / "datasets").mkdir(parents=True)
-    (root / "datasets" / "cube-single-play-v0.npz").write_bytes(small_dataset.read_bytes())
+    root = data_root(small_dataset, tmp_path)
     from pad_mini.train import train
     tiny = preset("tiny")
     train(replace(tiny, train=replace(tiny.train, steps=20, idm_final_steps=5)), root / "datasets" / "cube-single-play-v0.npz",
