@@ -47,6 +47,7 @@ class ModelConfig:
         _check(self.goal_dims in ("full", "cube"), f"goal_dims must be 'full' or 'cube', got {self.goal_dims!r}")
         _check(self.goal_min is None or 1 <= self.goal_min <= self.horizon,
                f"goal_min must be in [1, H={self.horizon}] latents ahead (or None: P_max), got {self.goal_min}")
+        _check(self.n_blocks >= 1, f"the energy needs at least one Transformer block, got n_blocks={self.n_blocks}")
         _check(self.width % self.n_heads == 0, f"width {self.width} must be divisible by n_heads {self.n_heads}")
 
     @property

@@ -63,16 +63,23 @@ class CausalSelfAttention(nn.Module):
         self.qkv = nn.Linear(width, 3 * width)
         self.out = nn.Linear(width, width)
 
-    def forward(self, x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    def forward(self, x: torch.Tensor, mask: torch.Tensor, last_only: bool = False) -> torch.Tensor:
+        """x (B, L, W) -> (B, L, W); with ``last_only`` the output at the last position alone, (B, 1, W)."""
         B, L, W = x.shape
         nh, hs = self.n_heads, W // self.n_heads
-        q, k, v = self.qkv(x).split(W, dim=-1)                       # 3 x (B, L, W)
-        q = q.view(B, L, nh, hs).transpose(1, 2)                     # (B, nh, L, hs)
+        if last_only:  # one query (the last token's), keys and values of all tokens
+            q = F.linear(x[:, -1:], self.qkv.weight[:W], self.qkv.bias[:W])           # (B, 1, W)
+            k, v = F.linear(x, self.qkv.weight[W:], self.qkv.bias[W:]).split(W, dim=-1)  # 2 x (B, L, W)
+            mask = mask[-1:]                                                          # (1, L): sees all
+        else:
+            q, k, v = self.qkv(x).split(W, dim=-1)                   # 3 x (B, L, W)
+        Lq = q.shape[1]
+        q = q.view(B, Lq, nh, hs).transpose(1, 2)                    # (B, nh, Lq, hs)
         k = k.view(B, L, nh, hs).transpose(1, 2)                     # (B, nh, L, hs)
         v = v.view(B, L, nh, hs).transpose(1, 2)                     # (B, nh, L, hs)
-        att = (q @ k.transpose(-2, -1)) * (1.0 / math.sqrt(hs))      # (B, nh, L, L)
+        att = (q @ k.transpose(-2, -1)) * (1.0 / math.sqrt(hs))      # (B, nh, Lq, L)
         att = att.masked_fill(mask, float("-inf")).softmax(dim=-1)   # causal mask
-        y = (att @ v).transpose(1, 2).reshape(B, L, W)               # (B, L, W)
+        y = (att @ v).transpose(1, 2).reshape(B, Lq, W)              # (B, Lq, W)
         return self.out(y)
 
 
@@ -85,8 +92,10 @@ class Block(nn.Module):
         self.attn = CausalSelfAttention(width, n_heads)
         self.mlp = mlp([width, mlp_ratio * width, width])
 
-    def forward(self, x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
-        x = x + self.attn(self.ln1(x), mask)
+    def forward(self, x: torch.Tensor, mask: torch.Tensor, last_only: bool = False) -> torch.Tensor:
+        """(B, L, W) -> (B, L, W), or the last position's output alone (B, 1, W) with ``last_only``."""
+        a = self.attn(self.ln1(x), mask, last_only)
+        x = (x[:, -1:] if last_only else x) + a
         return x + self.mlp(self.ln2(x))
 
 
@@ -150,9 +159,13 @@ class Energy(nn.Module):
 
     def forward(self, z_future, z_past, goal, lam) -> torch.Tensor:
         """z_future (B, H, D), z_past (B, P_max, D), goal (B, S) normalised, lam (B,) -> (B,)."""
-        x = self.tokens(z_future, z_past, goal, lam)
-        for block in self.blocks:
-            x = block(x, self.mask)
+        x = self.tokens(z_future, z_past, goal, lam)                   # (B, L, W)
+        *first, last = self.blocks
+        for block in first:
+            x = block(x, self.mask)                                    # (B, L, W)
+        # The energy is read at the last position only, so the last block computes that position
+        # alone (its query, attention row and MLP): the same energy for ~35 % fewer FLOPs.
+        x = last(x, self.mask, last_only=True)                         # (B, 1, W)
         return self.head(self.ln_f(x[:, -1])).squeeze(-1)              # (B,)
 
 

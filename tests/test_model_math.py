@@ -74,6 +74,30 @@ def test_energy_gradgradcheck_float64():
     assert torch.isfinite(gw).all() and gw.abs().sum() > 0
 
 
+def test_last_block_at_the_last_position_is_the_full_energy():
+    """Energy.forward runs its last block at the read-out position only; running every block over
+    every token gives the same energy, gradient and second-order gradient (float64)."""
+    model, mcfg = tiny_model(torch.float64, n_blocks=2)
+    z, zp, goal, lam = inputs(mcfg, B=4, dtype=torch.float64)
+    z.requires_grad_(True)
+    E = model.energy
+
+    def full(z):
+        x = E.tokens(z, zp, goal, lam)
+        for block in E.blocks:
+            x = block(x, E.mask)                                  # (B, L, W) at every block
+        return E.head(E.ln_f(x[:, -1])).squeeze(-1)
+
+    outs = []
+    for energy in (E, lambda z, *rest: full(z)):
+        e = energy(z, zp, goal, lam)
+        (g,) = torch.autograd.grad(e.sum(), z, create_graph=True)
+        (gg,) = torch.autograd.grad(g.square().sum(), E.pos)      # reaches theta through grad_z E
+        outs.append((e, g, gg))
+    for a, b in zip(*outs):
+        torch.testing.assert_close(a, b)
+
+
 def test_energy_does_not_mix_samples():
     model, mcfg = tiny_model()
     z, zp, goal, lam = inputs(mcfg, B=4)

@@ -4,9 +4,12 @@
 
 For each checkpoint, in one run (so the ratios hold on a shared machine):
 - ms per environment of one batched call for 10 environments (the evaluator's batch), and its
-  achieved FLOP/s (``torch.utils.flop_counter``) as a share of a 2048^3 matmul's, float32 eager (the old path) against bfloat16 autocast (``Planner.bf16``), and with ``--compile`` against
-  ``torch.compile`` of the energy (compile time printed separately: it is paid once per process);
-- whether the two paths choose the same plan on fixed inputs (same generator state);
+  achieved FLOP/s (``torch.utils.flop_counter``) as a share of a 2048^3 matmul's: the old path
+  (every Transformer block over every token) against the new (the last block computes only the
+  position the energy is read at), float32, and the new path in bfloat16 autocast
+  (``Planner.bf16``); with ``--compile`` also ``torch.compile`` of the energy (compile time printed
+  separately: it is paid once per process);
+- whether the paths choose the same plan on fixed inputs (same generator state);
 - one ``Agent.act`` planning call for one environment with 1 torch thread and with torch's default
   threads, side by side, with the other core free and with it busy (a process doing matmuls there,
   as when a learner's notebook runs beside another job).
@@ -19,7 +22,7 @@ import numpy as np
 import torch
 
 from pad_mini.agent import load_batch_agent
-from train_throughput import count_flops, timeit  # the sibling benchmark's FLOP counter (same folder)
+from train_throughput import count_flops, matmul_peak, use_full_energy  # the sibling benchmark (same folder)
 
 SHIPPED = ["data/checkpoints/pad_cpu_cube-single-play.pt", "data/checkpoints/pad_cpu_cube-single-noisy.pt"]
 E = 10  # environments per batched call (evaluate.PROTOCOL_BATCH)
@@ -60,28 +63,30 @@ def main():
     ap.add_argument("--compile", action="store_true", help="also time torch.compile of the energy")
     a = ap.parse_args()
     default_threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    n = 2048
-    x, y = torch.randn(n, n), torch.randn(n, n)
-    peak = 2 * n ** 3 / timeit(lambda: x @ y, 5)
-    print(f"one thread: 2048^3 matmul {peak / 1e9:.1f} GFLOP/s")
+    peak = matmul_peak()
     for path in a.checkpoints:
         torch.set_num_threads(1)
         old = load_batch_agent(path, threads=1).planner
-        new = load_batch_agent(path, threads=1, bf16=True).planner
+        use_full_energy(old.model)
+        new = load_batch_agent(path, threads=1).planner
+        bf16 = load_batch_agent(path, threads=1, bf16=True).planner
         c = old.cfg
         print(f"{path}: B={c.num_candidates} K={c.top_k} T={c.refine_steps} N={c.replan_every}, one torch thread")
         past, goal = inputs(old.model.cfg)
         t_old = seconds_per_call(old, past, goal, a.reps)
         t_new = seconds_per_call(new, past, goal, a.reps)
-        flops = count_flops(lambda: old.plan(past, goal, record=False))
-        print(f"  batched call, per env: float32 {1000 * t_old / E:.0f} ms, bfloat16 {1000 * t_new / E:.0f} ms "
-              f"({t_old / t_new:.2f}x)")
-        print(f"  float32 call: {flops / 1e9:.0f} GFLOP, {flops / t_old / 1e9:.1f} GFLOP/s = {flops / t_old / peak:.0%} "
-              f"of matmul (a call's cost is its FLOPs: B x T x the energy's forward and input-gradient)")
-        agree, dmax = same_plans(old, new, past, goal)
-        print(f"  bfloat16 against float32 on fixed inputs: same chosen candidate in {agree:.0%} of {E} envs, "
-              f"largest first-action difference {dmax:.3f}")
+        t_bf16 = seconds_per_call(bf16, past, goal, a.reps)
+        print(f"  batched call, per env: old path {1000 * t_old / E:.0f} ms, new path {1000 * t_new / E:.0f} ms "
+              f"({t_old / t_new:.2f}x), new path in bfloat16 {1000 * t_bf16 / E:.0f} ms ({t_old / t_bf16:.2f}x)")
+        for label, p, t in (("old path", old, t_old), ("new path", new, t_new)):
+            flops = count_flops(lambda: p.plan(past, goal, record=False))
+            print(f"  {label}, float32: {flops / 1e9:.1f} GFLOP per call, {flops / t / 1e9:.1f} GFLOP/s = "
+                  f"{flops / t / peak:.0%} of matmul (a call's cost is its FLOPs: B x T x the energy's forward "
+                  "and input-gradient)")
+        for label, p in (("new path", new), ("bfloat16", bf16)):
+            agree, dmax = same_plans(old, p, past, goal)
+            print(f"  {label} against the old path on fixed inputs: same chosen candidate in {agree:.0%} of {E} "
+                  f"envs, largest first-action difference {dmax:.1e}")
         if a.compile:
             comp = load_batch_agent(path, threads=1).planner
             comp.model.energy.compile(dynamic=False)
@@ -90,7 +95,8 @@ def main():
             t_compile = time.perf_counter() - t0
             t_c = seconds_per_call(comp, past, goal, a.reps)
             agree_c, dmax_c = same_plans(old, comp, past, goal)
-            print(f"  torch.compile (float32): {1000 * t_c / E:.0f} ms per env ({t_old / t_c:.2f}x), compile "
+            print(f"  torch.compile of the new path (float32): {1000 * t_c / E:.0f} ms per env ({t_new / t_c:.2f}x "
+                  f"the new path), compile "
                   f"{t_compile:.0f} s once per process; same plan in {agree_c:.0%}, max action diff {dmax_c:.1e}")
         one_past, one_goal = inputs(old.model.cfg, envs=1)
         for other in ("free", "busy"):
@@ -101,7 +107,7 @@ def main():
             times = {}
             for threads in (1, default_threads):
                 torch.set_num_threads(threads)
-                times[threads] = seconds_per_call(old, one_past, one_goal, a.reps)
+                times[threads] = seconds_per_call(new, one_past, one_goal, a.reps)
             if hog is not None:
                 stop.set()
                 hog.join()

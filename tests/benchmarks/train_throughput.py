@@ -3,6 +3,8 @@
     .venv/bin/python tests/benchmarks/train_throughput.py [--presets cpu-play cpu-noisy] [--reps 5] [--profile]
 
 For each preset, in one run (so the ratios hold on a shared machine):
+- the old path (every Transformer block over every token) against the new (the last block computes
+  only the position the energy is read at), one thread;
 - samples/s of ``pad_mini.train.pad_loss`` + backward + AdamW step with 1 torch thread and with 2;
 - the same batch split over two processes with one thread each, gradients averaged with
   ``torch.distributed`` (gloo), the way the paper preset would scale over GPUs with ``torchrun``;
@@ -48,6 +50,19 @@ def count_flops(fn) -> int:
     return fc.get_total_flops()
 
 
+def full_energy(E, z_future, z_past, goal, lam):
+    """The old path of ``Energy.forward``: every block over every token, then the last position."""
+    x = E.tokens(z_future, z_past, goal, lam)
+    for block in E.blocks:
+        x = block(x, E.mask)
+    return E.head(E.ln_f(x[:, -1])).squeeze(-1)
+
+
+def use_full_energy(model) -> None:
+    """Make ``model.energy`` take the old path (this instance only)."""
+    model.energy.forward = lambda *args: full_energy(model.energy, *args)
+
+
 def fake_windows(cfg, B: int, seed: int = 0) -> Windows:
     m, g = cfg.model, torch.Generator().manual_seed(seed)
     return Windows(past=torch.randn(B, m.max_past, m.obs_dim, generator=g),
@@ -60,9 +75,11 @@ def fake_windows(cfg, B: int, seed: int = 0) -> Windows:
 class Step:
     """One update of Alg. 1 as ``Trainer.train_step`` does it (pad_loss, backward, clip, AdamW)."""
 
-    def __init__(self, cfg, B: int, seed: int = 0):
+    def __init__(self, cfg, B: int, seed: int = 0, old_path: bool = False):
         torch.manual_seed(0)
         self.cfg, self.model = cfg, PaD(cfg)
+        if old_path:
+            use_full_energy(self.model)
         self.opt = torch.optim.AdamW(self.model.parameters(), lr=1e-4)
         self.norm = Normalizer(torch.zeros(cfg.model.obs_dim), torch.ones(cfg.model.obs_dim))
         self.w, self.gen = fake_windows(cfg, B, seed), torch.Generator().manual_seed(seed)
@@ -86,6 +103,15 @@ def timeit(fn, reps: int) -> float:
     for _ in range(reps):
         fn()
     return (time.perf_counter() - t0) / reps
+
+
+def matmul_peak(n: int = 2048) -> float:
+    """FLOP/s of an n^3 float32 matmul on one thread, the yardstick every ratio here is taken against."""
+    torch.set_num_threads(1)
+    x, y = torch.randn(n, n), torch.randn(n, n)
+    peak = 2 * n ** 3 / timeit(lambda: x @ y, 5)
+    print(f"one thread: {n}^3 matmul {peak / 1e9:.1f} GFLOP/s")
+    return peak
 
 
 def average_grads(model) -> None:
@@ -124,17 +150,15 @@ def main():
     ap.add_argument("--reps", type=int, default=5)
     ap.add_argument("--profile", action="store_true", help="print torch.profiler's table of one step")
     a = ap.parse_args()
-    torch.set_num_threads(1)
-    n = 2048
-    x, y = torch.randn(n, n), torch.randn(n, n)
-    peak = 2 * n ** 3 / timeit(lambda: x @ y, 5)
-    print(f"one thread: 2048^3 matmul {peak / 1e9:.1f} GFLOP/s")
+    peak = matmul_peak()
     for name in a.presets:
         cfg = preset(name)
         B = cfg.train.batch_size
-        step = Step(cfg, B)
-        t1 = timeit(step, a.reps)
-        flops = count_flops(step)
+        step, old = Step(cfg, B), Step(cfg, B, old_path=True)
+        t_old, t1 = timeit(old, a.reps), timeit(step, a.reps)
+        flops_old, flops = count_flops(old), count_flops(step)
+        print(f"{name:8s} one thread: old path {B / t_old:6.1f} samples/s ({flops_old / 1e9:.1f} GFLOP per step), "
+              f"new path {B / t1:6.1f} ({flops / 1e9:.1f} GFLOP): {t_old / t1:.2f}x")
         torch.set_num_threads(2)
         t2 = timeit(step, a.reps)
         torch.set_num_threads(1)
