@@ -164,7 +164,7 @@ class Energy(nn.Module):
         for block in first:
             x = block(x, self.mask)                                    # (B, L, W)
         # The energy is read at the last position only, so the last block computes that position
-        # alone (its query, attention row and MLP): the same energy for ~35 % fewer FLOPs.
+        # alone (its query, attention row and MLP): the same energy, 36-38 % fewer FLOPs (cpu presets).
         x = last(x, self.mask, last_only=True)                         # (B, 1, W)
         return self.head(self.ln_f(x[:, -1])).squeeze(-1)              # (B,)
 
