@@ -172,7 +172,7 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
     from tqdm.auto import tqdm
 
     from .baselines import FORMAT as GCBC_FORMAT
-    from .checkpoint import READABLE, config_of, load_raw
+    from .checkpoint import READABLE, config_of, default_device, load_raw
 
     if min(episodes, n_envs, workers, threads) < 1:
         raise ValueError(f"episodes ({episodes}), envs ({n_envs}), workers ({workers}) and threads ({threads}) "
@@ -188,6 +188,10 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
     overrides = {k: v for k, v in overrides.items() if v is not None}
     if gcbc and (overrides or bf16):
         raise ValueError(f"{checkpoint} is a GCBC policy: it has no plan settings to override")
+    if bf16:
+        from .planner import check_bf16
+
+        check_bf16(default_device(device))                    # before any worker starts
     planner = {"gcbc": True} if gcbc else dict(replace(config_of(ckpt).plan, **overrides).__dict__, bf16=bf16)
     commit, t_start = git_commit(), time.time()
     sha = hashlib.sha256(Path(checkpoint).read_bytes()).hexdigest()[:16]

@@ -43,6 +43,19 @@ def pad_past(past: torch.Tensor, max_past: int) -> torch.Tensor:
     return torch.cat([past[:, :1].expand(-1, max_past - P, *past.shape[2:]), past], dim=1)
 
 
+def cpu_has_bf16() -> bool:
+    """Native bfloat16 matmuls on this CPU (AVX512-BF16 or AMX), by oneDNN's own test."""
+    return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
+
+
+def check_bf16(device) -> None:
+    """Raise if bfloat16 planning would be slower than float32: on a CPU without native bfloat16
+    matmuls autocast emulates them (a planning call ~9x slower, tests/benchmarks/plan_latency.py)."""
+    if torch.device(device).type == "cpu" and not cpu_has_bf16():
+        raise ValueError("this CPU has no native bfloat16 matmuls (AVX512-BF16 or AMX), so planning in "
+                         "bfloat16 would be several times slower than float32: plan without --bf16 / bf16=True")
+
+
 class Planner:
     """Alg. 2 with the trained f, E, p and the inverse dynamics g."""
 
@@ -52,6 +65,8 @@ class Planner:
         self.device = next(model.parameters()).device
         self.gen = generator or torch.Generator(device="cpu").manual_seed(0)
         self.bf16 = bf16  # refine and score candidates under bfloat16 autocast (matmuls ~2x faster on a CPU with AVX512-BF16)
+        if bf16:
+            check_bf16(self.device)
 
     def precision(self):
         """The autocast context planning runs in: bfloat16 if asked, else none (float32)."""

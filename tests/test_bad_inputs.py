@@ -66,6 +66,21 @@ def test_evaluate_refuses_bad_settings_and_keeps_the_old_result(flags, says, tin
     assert out.read_text() == '{"overall_success": 0.5}'
 
 
+def test_bf16_on_a_cpu_without_it_is_refused_before_any_work(tiny_checkpoint, tmp_path, capsys, monkeypatch):
+    import pad_mini.planner
+
+    monkeypatch.setattr(pad_mini.planner, "cpu_has_bf16", lambda: False)
+    out = tmp_path / "result.json"
+    out.write_text('{"overall_success": 0.5}')
+    assert evaluate_main(["--checkpoint", str(tiny_checkpoint[0]), "--out", str(out), "--bf16"]) == 2
+    assert "no native bfloat16 matmuls" in one_error_line(capsys)
+    assert out.read_text() == '{"overall_success": 0.5}'
+    with pytest.raises(ValueError, match="plan without --bf16"):
+        Agent.from_checkpoint(tiny_checkpoint[0], device="cpu", bf16=True)
+    monkeypatch.setattr(pad_mini.planner, "cpu_has_bf16", lambda: True)
+    assert Agent.from_checkpoint(tiny_checkpoint[0], device="cpu", bf16=True).planner.bf16
+
+
 def test_agent_refuses_top_k_above_candidates_and_unknown_settings(tiny_checkpoint):
     with pytest.raises(ValueError, match="top_k=9 is larger than num_candidates=4"):
         Agent.from_checkpoint(tiny_checkpoint[0], num_candidates=4, top_k=9)

@@ -22,6 +22,7 @@ import numpy as np
 import torch
 
 from pad_mini.agent import load_batch_agent
+from pad_mini.planner import cpu_has_bf16
 from train_throughput import count_flops, matmul_peak, use_full_energy  # the sibling benchmark (same folder)
 
 SHIPPED = ["data/checkpoints/pad_cpu_cube-single-play.pt", "data/checkpoints/pad_cpu_cube-single-noisy.pt"]
@@ -69,15 +70,18 @@ def main():
         old = load_batch_agent(path, threads=1).planner
         use_full_energy(old.model)
         new = load_batch_agent(path, threads=1).planner
-        bf16 = load_batch_agent(path, threads=1, bf16=True).planner
+        bf16 = load_batch_agent(path, threads=1).planner
+        bf16.bf16 = True   # set after construction: on a CPU without native bfloat16 the planner refuses it
         c = old.cfg
         print(f"{path}: B={c.num_candidates} K={c.top_k} T={c.refine_steps} N={c.replan_every}, one torch thread")
         past, goal = inputs(old.model.cfg)
         t_old = seconds_per_call(old, past, goal, a.reps)
         t_new = seconds_per_call(new, past, goal, a.reps)
         t_bf16 = seconds_per_call(bf16, past, goal, a.reps)
+        native = "native" if cpu_has_bf16() else "emulated: this CPU has no native bfloat16 matmuls"
         print(f"  batched call, per env: old path {1000 * t_old / E:.0f} ms, new path {1000 * t_new / E:.0f} ms "
-              f"({t_old / t_new:.2f}x), new path in bfloat16 {1000 * t_bf16 / E:.0f} ms ({t_old / t_bf16:.2f}x)")
+              f"({t_old / t_new:.2f}x), new path in bfloat16 ({native}) {1000 * t_bf16 / E:.0f} ms "
+              f"({t_new / t_bf16:.2f}x the new path)")
         for label, p, t in (("old path", old, t_old), ("new path", new, t_new)):
             flops = count_flops(lambda: p.plan(past, goal, record=False))
             print(f"  {label}, float32: {flops / 1e9:.1f} GFLOP per call, {flops / t / 1e9:.1f} GFLOP/s = "
