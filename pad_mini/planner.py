@@ -50,7 +50,7 @@ def cpu_has_bf16() -> bool:
 
 def check_bf16(device) -> None:
     """Raise if bfloat16 planning would be slower than float32: on a CPU without native bfloat16
-    matmuls autocast emulates them (a planning call ~9x slower, tests/benchmarks/plan_latency.py)."""
+    matmuls autocast emulates them (a planning call ~13x slower, tests/benchmarks/plan_latency.py)."""
     if torch.device(device).type == "cpu" and not cpu_has_bf16():
         raise ValueError("this CPU has no native bfloat16 matmuls (AVX512-BF16 or AMX), so planning in "
                          "bfloat16 would be several times slower than float32: plan without --bf16 / bf16=True")
