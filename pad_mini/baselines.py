@@ -25,6 +25,7 @@ import torch.nn.functional as F
 from . import data as data_mod
 from .checkpoint import save_atomic
 from .config import preset
+from .cores import stop_workers_on_sigterm
 from .model import mlp
 from .normalize import Normalizer
 from .relabel import WindowSampler
@@ -140,6 +141,7 @@ def main(argv=None) -> int:
     ap.add_argument("--batch-size", type=int, default=GCBCConfig.batch_size)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
+    stop_workers_on_sigterm()
     try:
         ck = train_gcbc(GCBCConfig(steps=args.steps, batch_size=args.batch_size), args.dataset, args.out, args.seed)
     except (FileNotFoundError, FileExistsError, ValueError) as e:

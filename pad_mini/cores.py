@@ -1,7 +1,10 @@
-"""How many CPU cores are free: the default for evaluation workers and training threads."""
+"""How many CPU cores are free (the default for evaluation workers and training threads), and
+stopping the worker processes that use them."""
 from __future__ import annotations
 
 import os
+import signal
+import sys
 
 import psutil
 
@@ -16,3 +19,10 @@ def free_cores(at_most: int = 2, interval: float = 0.5) -> int:
     use = [per_cpu[i] for i in usable if i < len(per_cpu)] if usable else per_cpu
     busy = sum(use) / 100
     return max(1, min(at_most, len(use) - int(busy + 0.5)))
+
+
+def stop_workers_on_sigterm() -> None:
+    """Make SIGTERM (``kill PID``) exit this command-line process through ``SystemExit``, so its
+    ``with Pool`` blocks and ``finally`` clauses terminate the spawn workers. Python's default
+    kills the parent alone and leaves its workers running until their current batch ends."""
+    signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(128 + signum))

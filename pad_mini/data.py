@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .cores import stop_workers_on_sigterm
 from .seeding import derive_seed
 
 EPISODE_ROWS = 1001
@@ -164,6 +165,10 @@ def generate(kind: str, episodes: int, seed: int, first_episode: int = 0, worker
             total.subtasks += st.subtasks
             total.successes += st.successes
             bar.update(job[3] * rows)
+    except BaseException:
+        if pool is not None:
+            pool.terminate()  # interrupted: the workers stop now, not after their queued jobs
+        raise
     finally:
         bar.close()
         if pool is not None:
@@ -285,6 +290,7 @@ def main(argv=None) -> int:
     i = sub.add_parser("info", help="rows, episodes and fingerprint of a dataset file")
     i.add_argument("path", type=Path)
     args = ap.parse_args(argv)
+    stop_workers_on_sigterm()
     if args.cmd == "info":
         try:
             ds = load(args.path)

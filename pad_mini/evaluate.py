@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .cores import free_cores
+from .cores import free_cores, stop_workers_on_sigterm
 from .layout import CONTACT, CUBE_XYZ, DATASETS, EFFECTOR_XYZ, TASK_IDS, TASK_NAMES
 from .seeding import derive_seed
 
@@ -212,9 +212,11 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
         done.append(res)
         bar.update(len(res["episodes"]))
         if partial is not None:
-            Path(partial).parent.mkdir(parents=True, exist_ok=True)
-            with open(partial, "a") as f:
-                f.write(json.dumps(dict(key=key, batch=res)) + "\n")
+            path = Path(partial)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            cut = path.exists() and path.read_bytes()[-1:] not in (b"", b"\n")   # a kill cut the last line
+            with open(path, "a") as f:
+                f.write(("\n" if cut else "") + json.dumps(dict(key=key, batch=res)) + "\n")
 
     if workers == 1 or len(jobs) <= 1:
         for job in jobs:
@@ -264,10 +266,16 @@ def write_result(res: dict, out: Path, partial=None) -> None:
 
 
 def _read_partial(path, key: str) -> list[dict]:
-    """The batches a ``partial`` file holds for these settings (none if it is absent)."""
+    """The batches a ``partial`` file holds for these settings (none if it is absent); a last
+    line cut short by a kill is read again."""
     if path is None or not Path(path).exists():
         return []
-    rows = [json.loads(line) for line in Path(path).read_text().splitlines() if line.strip()]
+    rows = []
+    for line in Path(path).read_text().splitlines():
+        try:
+            rows.append(json.loads(line))
+        except json.JSONDecodeError:
+            continue
     return [r["batch"] for r in rows if r.get("key") == key]
 
 
@@ -290,6 +298,7 @@ def main(argv=None) -> int:
     ap.add_argument("--bf16", action="store_true", help="plan under bfloat16 autocast (faster, other rounding)")
     ap.add_argument("--threads", type=int, default=1, help="torch threads with --workers 1")
     args = ap.parse_args(argv)
+    stop_workers_on_sigterm()
     command = "python -m pad_mini.evaluate " + " ".join(argv if argv is not None else sys.argv[1:])
     partial = args.out.with_name(args.out.name + ".partial.jsonl")   # a killed read resumes from it
     try:

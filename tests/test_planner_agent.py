@@ -1,8 +1,12 @@
 """Alg. 2, the agent API and the evaluator, end to end on a tiny model trained in fast mode."""
 import json
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
+import psutil
 import pytest
 import torch
 
@@ -12,7 +16,7 @@ from pad_mini.checkpoint import load_models
 from pad_mini.evaluate import evaluate, main as evaluate_main, run_episodes
 from pad_mini.planner import pad_past
 
-SHIPPED = sorted(Path(__file__).parents[1].glob("data/checkpoints/pad_*.pt"))
+SHIPPED = sorted(Path(__file__).parents[1].glob("data/checkpoints/pad_cpu_cube-single-*.pt"))
 
 
 def test_planner_returns_alg2_outputs(tiny_checkpoint):
@@ -114,10 +118,14 @@ def test_an_interrupted_evaluation_resumes_with_the_same_episodes(tiny_checkpoin
     whole = evaluate(tiny_checkpoint[0], **kw)
     partial = tmp_path / "res.json.partial.jsonl"
     evaluate(tiny_checkpoint[0], partial=partial, **dict(kw, tasks=[1]))      # "killed" after task 1
+    line = partial.read_text().splitlines()[0]
+    with open(partial, "a") as f:
+        f.write(line[: len(line) // 2])                 # ... while writing task 2's batch
     resumed = evaluate(tiny_checkpoint[0], partial=partial, **kw)
     assert resumed["resumed_batches"] == 1
     for t in ("1", "2"):
         assert resumed["per_task"][t]["episodes"] == whole["per_task"][t]["episodes"]
+    assert evaluate(tiny_checkpoint[0], partial=partial, **kw)["resumed_batches"] == 2
     other = evaluate(tiny_checkpoint[0], partial=partial, **dict(kw, tasks=[1], num_candidates=4))
     assert other["resumed_batches"] == 0
 
@@ -136,3 +144,25 @@ def test_shipped_checkpoint_loads_and_plans(path):
     agent.reset(info["goal"])
     a = agent.act(obs)
     assert a.shape == (5,) and np.isfinite(a).all()
+
+
+def test_sigterm_to_the_evaluator_stops_its_workers(tiny_checkpoint, tmp_path):
+    """``kill PID`` of a read with two workers ends its spawn workers with it (exit 143), and no
+    result file is written."""
+    out = tmp_path / "res.json"
+    proc = subprocess.Popen([sys.executable, "-m", "pad_mini.evaluate", "--checkpoint", str(tiny_checkpoint[0]),
+                             "--episodes", "200", "--envs", "2", "--num-candidates", "8", "--workers", "2",
+                             "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    parent = psutil.Process(proc.pid)
+    workers = []
+    for _ in range(600):                                  # spawned workers import torch first
+        workers = parent.children()
+        if len([w for w in workers if w.cpu_times().user > 0.5]) >= 2:
+            break
+        time.sleep(0.2)
+    assert len(workers) >= 2, "the evaluator started no workers"
+    proc.terminate()
+    assert proc.wait(timeout=120) == 143
+    _, alive = psutil.wait_procs(workers, timeout=60)
+    assert not alive, f"workers left running: {[w.pid for w in alive]}"
+    assert not out.exists()
