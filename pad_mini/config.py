@@ -213,8 +213,9 @@ def _cpu_play() -> PaDConfig:
     Architecture: temporal stride 4 (H=24 latents cover 96 env steps), a cube-only goal token,
     batch 64. Schedule (data/experiments.md, "The recipes"): 8K updates at 1e-3 -> 1e-4, three
     cosine restarts of 8K at 5e-4 -> 1e-4, then 4K at 2e-4 -> 2e-5 with the first planned latent
-    weighted 24x; g then trains 2K steps on encoded and refined latents; plans use T=8. Every way
-    it differs from the paper is in the README's deviations table."""
+    weighted 24x; g then trains 2K steps on encoded and refined latents; plans use T=2, as the
+    paper and as training (T=8 read 80 % on the selection set, T=2 76 %, in a third of the time).
+    Every way it differs from the paper is in the README's deviations table."""
     restart = Phase(8_000, 5e-4, 1e-4)
     phases = (Phase(8_000, 1e-3, 1e-4), restart, restart, restart, Phase(4_000, 2e-4, 2e-5, first_weight=24.0))
     return PaDConfig(
@@ -225,7 +226,7 @@ def _cpu_play() -> PaDConfig:
                           goal_dims="cube", idm_hidden=256),
         train=TrainConfig(steps=sum(p.steps for p in phases), batch_size=64, idm_final_steps=2000,
                           idm_latents="refined", phases=phases),
-        plan=PlanConfig(num_candidates=64, top_k=5, refine_steps=8, replan_every=1),
+        plan=PlanConfig(num_candidates=64, top_k=5, refine_steps=2, replan_every=1),
     )
 
 
@@ -246,7 +247,8 @@ def _cpu_noisy() -> PaDConfig:
                                  conv_strides=(2, 1), encoder_hidden=256, goal_hidden=256,
                                  lambda_hidden=256, projector_hidden=256, idm_hidden=512),
                    train=replace(play.train, steps=sum(p.steps for p in phases), phases=phases,
-                                 idm_latents="encoded"))
+                                 idm_latents="encoded"),
+                   plan=replace(play.plan, refine_steps=8))
 
 
 def _tiny() -> PaDConfig:

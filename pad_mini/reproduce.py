@@ -27,13 +27,13 @@ import json
 import shutil
 import sys
 import time
-from dataclasses import replace
+from dataclasses import asdict, replace
 from pathlib import Path
 
 from . import data as data_mod
 from .checkpoint import config_of, load_raw, save_atomic
 from .config import preset
-from .cores import free_cores
+from .cores import free_cores, stop_workers_on_sigterm
 
 RECIPES = {"play": "cpu-play", "noisy": "cpu-noisy"}
 
@@ -58,15 +58,18 @@ def shipped_path(dataset: str, root: Path = Path("data")) -> Path:
     return root / "checkpoints" / f"pad_cpu_cube-single-{dataset}.pt"
 
 
-def ship(dataset: str, seed: int = 0, root: Path = Path("data")) -> Path:
+def ship(dataset: str, seed: int = 0, root: Path = Path("data"), plan=None) -> Path:
     """Write a finished run as the shipped file: everything but the optimizers' and the sampler's
-    state (which only resuming needs; a third of the size), and its training log beside it."""
+    state (which only resuming needs; a third of the size), storing the recipe's plan setting
+    (``plan``, default its preset's), and its training log beside it."""
     src, dst = paths(dataset, seed, 0, root)["checkpoint"], shipped_path(dataset, root)
     ck = load_raw(src)
     cfg = config_of(ck)
     if not trained(src, cfg):
         raise ValueError(f"{src} is not finished (step {ck['step']} of {cfg.train.steps}); run reproduce first")
     keep = {k: v for k, v in ck.items() if k not in ("optimizer", "idm_optimizer", "rng")}
+    plan = plan or preset(RECIPES[dataset]).plan
+    keep["config"] = replace(cfg, plan=plan).to_dict()
     save_atomic(dict(keep, shipped_from=src.name), dst)
     shutil.copyfile(src.with_suffix(".log.jsonl"), dst.with_suffix(".log.jsonl"))
     print(f"shipped {src} -> {dst}", flush=True)
@@ -114,8 +117,10 @@ def reproduce(dataset: str, seed: int = 0, eval_seed: int = 0, threads: int | No
         print(f"    {p['result']} exists", flush=True)
     else:
         partial = p["result"].with_name(p["result"].name + ".partial.jsonl")
+        # The recipe's plan setting (B, K, T, N), whatever the run stored when it trained.
         res = evaluate(p["checkpoint"], episodes=episodes, seed=eval_seed, partial=partial,
-                       workers=free_cores() if workers is None else workers, progress=progress)
+                       workers=free_cores() if workers is None else workers, progress=progress,
+                       **asdict(cfg.plan))
         res["command"] = (f"python -m pad_mini.reproduce --dataset {dataset} --seed {seed} "
                           f"--eval-seed {eval_seed}" + ("" if projector else " --no-projector"))
         write_result(res, p["result"], partial)
@@ -145,6 +150,7 @@ def main(argv=None) -> int:
     ap.add_argument("--ship", action="store_true",
                     help="then write the run as data/checkpoints/pad_cpu_cube-single-DATASET.pt (weights only)")
     args = ap.parse_args(argv)
+    stop_workers_on_sigterm()
     try:
         for flag, v in (("--threads", args.threads), ("--workers", args.workers)):
             if v is not None and v < 1:

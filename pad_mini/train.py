@@ -147,14 +147,15 @@ class Trainer:
         save_atomic(self.state(), self.out)
 
     def load(self, path) -> None:
-        """Resume the run stored in ``path``: same config, same seed, same split."""
+        """Resume the run stored in ``path``: same model and training settings, same seed, same split.
+        The plan setting is this run's config's: it does not change training."""
         ck = load_raw(path, map_location=self.device)
         if "optimizer" not in ck:
             raise ValueError(f"{path} holds weights only (no optimizer state): it plans but cannot be "
                              "resumed; train a new run with another --out")
         saved = config_of(ck).to_dict()
         diff = [f"{part}.{k}: {v!r} there, {self.cfg.to_dict()[part][k]!r} here"
-                for part in ("model", "train", "plan") for k, v in saved[part].items()
+                for part in ("model", "train") for k, v in saved[part].items()
                 if self.cfg.to_dict()[part][k] != v]
         if diff:
             raise ValueError(f"{path} was trained with other settings ({'; '.join(diff)}): resume it "

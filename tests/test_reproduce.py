@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from pad_mini.config import Phase, preset
-from pad_mini.checkpoint import load_models, load_raw
+from pad_mini.checkpoint import config_of, load_models, load_raw
 from pad_mini.reproduce import RECIPES, main, paths, reproduce, ship
 
 
@@ -14,7 +14,8 @@ def test_recipes_are_the_two_cpu_presets_with_their_plan_setting():
     for dataset, name in RECIPES.items():
         cfg = preset(name)
         assert cfg.train.phases and cfg.train.steps == sum(p.steps for p in cfg.train.phases)
-        assert cfg.plan.refine_steps == 8 and cfg.plan.num_candidates == 64   # stored with the model
+        assert cfg.plan.num_candidates == 64 and cfg.plan.top_k == 5 and cfg.plan.replan_every == 1
+    assert preset("cpu-play").plan.refine_steps == 2 and preset("cpu-noisy").plan.refine_steps == 8
     assert preset("cpu-play").train.idm_latents == "refined" and preset("cpu-noisy").train.idm_latents == "encoded"
     assert paths("noisy", 2, 0, projector=False)["checkpoint"].name == "pad_cpu-noisy-noproj_seed2.pt"
 
@@ -46,11 +47,18 @@ def test_four_stages_run_then_resume_without_redoing_finished_work(small_dataset
     assert "is complete" in capsys.readouterr().out and p["checkpoint"].stat().st_mtime_ns == stamp
     assert again["per_task"] == first["per_task"]          # the same episodes, read again
 
-    shipped = ship("play", seed=3, root=root)              # --ship: weights only, the same model
+    p["result"].unlink()                                   # the recipe's plan setting changed after training:
+    other = replace(cfg.plan, refine_steps=3)              # the read uses it, the run is not retrained
+    third = reproduce("play", seed=3, **dict(kw, cfg=replace(cfg, plan=other)))
+    assert third["planner"]["refine_steps"] == 3 and first["planner"]["refine_steps"] == cfg.plan.refine_steps
+    assert p["checkpoint"].stat().st_mtime_ns == stamp
+
+    shipped = ship("play", seed=3, root=root, plan=other)  # --ship: weights only, the same model
     assert shipped.name == "pad_cpu_cube-single-play.pt" and shipped.with_suffix(".log.jsonl").exists()
     small, full = load_raw(shipped), load_raw(p["checkpoint"])
     assert "optimizer" in full and not {"optimizer", "idm_optimizer", "rng"} & set(small)
     assert small["shipped_from"] == p["checkpoint"].name and small["step"] == full["step"]
+    assert config_of(small).plan == other and config_of(small).train == config_of(full).train
     for a, b in zip(load_models(shipped)[1:3], load_models(p["checkpoint"])[1:3]):
         for (k, x), (_, y) in zip(a.state_dict().items(), b.state_dict().items()):
             assert torch.equal(x, y), k

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from pad_mini.checkpoint import load_models, load_raw
+from pad_mini.checkpoint import config_of, load_models, load_raw
 from pad_mini.config import Phase, preset
 from pad_mini.refine import refine
 from pad_mini.relabel import corrupt
@@ -56,13 +56,16 @@ def test_checkpoint_round_trip(tiny_checkpoint):
 
 def test_resume_gives_the_same_losses(small_dataset, tmp_path):
     """A staged run (two phases, the second with its own weights and goals) stopped inside its
-    second phase and resumed gives the uninterrupted run's losses and weights."""
+    second phase and resumed gives the uninterrupted run's losses and weights; a plan setting
+    changed in between is stored (it does not change training)."""
     cfg = preset("tiny")
     phases = (Phase(15, 1e-3, 1e-4), Phase(25, 5e-4, 5e-5, first_weight=4.0, goal_weight=3.0, goal_min=1))
     cfg = replace(cfg, train=replace(cfg.train, steps=40, log_every=5, idm_final_steps=10, phases=phases))
     a = train(cfg, small_dataset, tmp_path / "a.pt", progress=False)
     train(cfg, small_dataset, tmp_path / "b.pt", progress=False, stop_at=20)   # interrupted...
-    b = train(cfg, small_dataset, tmp_path / "b.pt", progress=False, resume=True)  # ...and resumed
+    replanned = replace(cfg, plan=replace(cfg.plan, refine_steps=3))
+    b = train(replanned, small_dataset, tmp_path / "b.pt", progress=False, resume=True)  # ...and resumed
+    assert config_of(load_raw(tmp_path / "b.pt")).plan == replanned.plan
     la = [json.loads(l) for l in (tmp_path / "a.log.jsonl").read_text().splitlines()]
     lb = [json.loads(l) for l in (tmp_path / "b.log.jsonl").read_text().splitlines()]
     assert [r["step"] for r in la] == [r["step"] for r in lb]

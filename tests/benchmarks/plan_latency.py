@@ -1,6 +1,6 @@
 """Benchmark one planning call (Alg. 2) of the shipped checkpoints at their stored settings (not a test).
 
-    .venv/bin/python tests/benchmarks/plan_latency.py [--checkpoints A.pt B.pt] [--compile]
+    .venv/bin/python tests/benchmarks/plan_latency.py [--checkpoints A.pt B.pt] [--compile] [--than-t 8]
 
 For each checkpoint, in one run (so the ratios hold on a shared machine):
 - ms per environment of one batched call for 10 environments (the evaluator's batch), and its
@@ -8,7 +8,8 @@ For each checkpoint, in one run (so the ratios hold on a shared machine):
   (every Transformer block over every token) against the new (the last block computes only the
   position the energy is read at), float32, and the new path in bfloat16 autocast
   (``Planner.bf16``); with ``--compile`` also ``torch.compile`` of the energy (compile time printed
-  separately: it is paid once per process);
+  separately: it is paid once per process); where the stored T is not ``--than-t``, the new path
+  at that T beside the stored one (the play recipe planned with T = 8 before it took T = 2);
 - whether the paths choose the same plan on fixed inputs (same generator state);
 - one ``Agent.act`` planning call for one environment with 1 torch thread and with torch's default
   threads, side by side, with the other core free and with it busy (a process doing matmuls there,
@@ -62,6 +63,7 @@ def main():
     ap.add_argument("--checkpoints", nargs="+", default=SHIPPED)
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--compile", action="store_true", help="also time torch.compile of the energy")
+    ap.add_argument("--than-t", type=int, default=8, help="also time the new path with this many refinement steps")
     a = ap.parse_args()
     default_threads = torch.get_num_threads()
     peak = matmul_peak()
@@ -82,6 +84,11 @@ def main():
         print(f"  batched call, per env: old path {1000 * t_old / E:.0f} ms, new path {1000 * t_new / E:.0f} ms "
               f"({t_old / t_new:.2f}x), new path in bfloat16 ({native}) {1000 * t_bf16 / E:.0f} ms "
               f"({t_new / t_bf16:.2f}x the new path)")
+        if c.refine_steps != a.than_t:
+            other_t = load_batch_agent(path, threads=1, refine_steps=a.than_t).planner
+            t_other = seconds_per_call(other_t, past, goal, a.reps)
+            print(f"  new path, float32, per env: T={c.refine_steps} (stored) {1000 * t_new / E:.0f} ms, "
+                  f"T={a.than_t} {1000 * t_other / E:.0f} ms ({t_other / t_new:.2f}x the stored T's time)")
         for label, p, t in (("old path", old, t_old), ("new path", new, t_new)):
             flops = count_flops(lambda: p.plan(past, goal, record=False))
             print(f"  {label}, float32: {flops / 1e9:.1f} GFLOP per call, {flops / t / 1e9:.1f} GFLOP/s = "
