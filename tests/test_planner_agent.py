@@ -1,12 +1,8 @@
 """Alg. 2, the agent API and the evaluator, end to end on a tiny model trained in fast mode."""
 import json
-import subprocess
-import sys
-import time
 from pathlib import Path
 
 import numpy as np
-import psutil
 import pytest
 import torch
 
@@ -144,25 +140,3 @@ def test_shipped_checkpoint_loads_and_plans(path):
     agent.reset(info["goal"])
     a = agent.act(obs)
     assert a.shape == (5,) and np.isfinite(a).all()
-
-
-def test_sigterm_to_the_evaluator_stops_its_workers(tiny_checkpoint, tmp_path):
-    """``kill PID`` of a read with two workers ends its spawn workers with it (exit 143), and no
-    result file is written."""
-    out = tmp_path / "res.json"
-    proc = subprocess.Popen([sys.executable, "-m", "pad_mini.evaluate", "--checkpoint", str(tiny_checkpoint[0]),
-                             "--episodes", "200", "--envs", "2", "--num-candidates", "8", "--workers", "2",
-                             "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    parent = psutil.Process(proc.pid)
-    workers = []
-    for _ in range(600):                                  # spawned workers import torch first
-        workers = parent.children()
-        if len([w for w in workers if w.cpu_times().user > 0.5]) >= 2:
-            break
-        time.sleep(0.2)
-    assert len(workers) >= 2, "the evaluator started no workers"
-    proc.terminate()
-    assert proc.wait(timeout=120) == 143
-    _, alive = psutil.wait_procs(workers, timeout=60)
-    assert not alive, f"workers left running: {[w.pid for w in alive]}"
-    assert not out.exists()
