@@ -236,7 +236,8 @@ def _cpu_noisy() -> PaDConfig:
     one run of 36K updates. Schedule: 8K at 1e-3 -> 1e-4, 8K at 5e-4 -> 1e-4, 8K at 2e-4 -> 2e-5,
     4K at 2e-4 -> 2e-5 and 4K at 1e-4 -> 1e-5 with the first latent weighted 24x, then 4K at
     1e-4 -> 1e-5 that also weighs the goal's latent 12x and draws goals from one latent ahead;
-    g trains 2K more steps on encoded latents (refined ones hurt on noisy data); plans use T=8."""
+    g trains 2K more steps on encoded latents (refined ones hurt on noisy data); plans use T=2, as
+    play (T=8 read 78 % on the selection set, T=2 76 %, in a third of the time)."""
     play = _cpu_play()
     first = dict(first_weight=24.0)
     phases = (Phase(8_000, 1e-3, 1e-4), Phase(8_000, 5e-4, 1e-4), Phase(8_000, 2e-4, 2e-5),
@@ -247,8 +248,7 @@ def _cpu_noisy() -> PaDConfig:
                                  conv_strides=(2, 1), encoder_hidden=256, goal_hidden=256,
                                  lambda_hidden=256, projector_hidden=256, idm_hidden=512),
                    train=replace(play.train, steps=sum(p.steps for p in phases), phases=phases,
-                                 idm_latents="encoded"),
-                   plan=replace(play.plan, refine_steps=8))
+                                 idm_latents="encoded"))
 
 
 def _tiny() -> PaDConfig:

@@ -17,10 +17,8 @@ SEEDS = (0, 1, 2)   # the recipe's training seeds (data/experiments.md, "The rec
 
 
 def shipped_read(dataset: str, root: Path = Path("data")) -> Path:
-    """The reported read (eval seed 0) of the shipped file: its training-seed-0 run's read, or
-    ``{dataset}-evalseed0.json`` where an earlier shipped file's read is kept under that name."""
-    earlier = Path(root) / "results" / f"{dataset}-evalseed0.json"
-    return earlier if earlier.exists() else paths(dataset, 0, 0, root=Path(root))["result"]
+    """The reported read (eval seed 0) of the shipped file: its training-seed-0 run's read."""
+    return paths(dataset, 0, 0, root=Path(root))["result"]
 
 
 def recipe_reads(dataset: str, eval_seed: int = 0, seeds=SEEDS, root: Path = Path("data"),

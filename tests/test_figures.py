@@ -28,7 +28,7 @@ def test_make_figures_reads_only_the_data_folder_it_is_given(tmp_path):
     result = dict(env="cube-single-play-v0", overall_success=0.5, mean_length_success=80.0,
                   per_task={str(k): task for k in range(1, 6)})
     (tmp_path / "results").mkdir()
-    (tmp_path / "results" / "play-evalseed0.json").write_text(json.dumps(result))
+    (tmp_path / "results" / "cpu-play-seed0-evalseed0.json").write_text(json.dumps(result))
     (tmp_path / "checkpoints").mkdir()
     log = [dict(phase="pad", step=s, loss_step1=0.1, loss_step2=0.09, loss_identity=0.3, eta=2.5, energy_gap=0.1)
            for s in (50, 100)]

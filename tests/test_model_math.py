@@ -38,8 +38,8 @@ def test_paper_preset_is_almost_6_5M_parameters():
 
 
 def test_noisy_recipe_widens_the_play_architecture_and_nothing_else(small_dataset, tmp_path):
-    """The noisy preset: d 64, width 256, conv strides (2, 1); horizon, stride, batch and plan as
-    play, but T = 8 refinement steps in planning (play's T = 2 is checked on noisy's own run)."""
+    """The noisy preset: d 64, width 256, conv strides (2, 1); horizon, stride, batch and plan
+    (T = 2, as in training) as play."""
     from pad_mini.train import Trainer
 
     play, noisy = preset("cpu-play"), preset("cpu-noisy")
@@ -48,7 +48,7 @@ def test_noisy_recipe_widens_the_play_architecture_and_nothing_else(small_datase
     assert (noisy.model.latent_dim, noisy.model.width, noisy.model.conv_strides) == (64, 256, (2, 1))
     same = ("horizon", "max_past", "stride", "n_blocks", "n_heads", "goal_dims", "mlp_ratio")
     assert all(getattr(noisy.model, k) == getattr(play.model, k) for k in same)
-    assert noisy.plan == replace(play.plan, refine_steps=8) and noisy.train.batch_size == play.train.batch_size
+    assert noisy.plan == play.plan and noisy.train.batch_size == play.train.batch_size
     short = replace(noisy.train, phases=(), batch_size=4, steps=2, log_every=1)
     tr = Trainer(replace(noisy, train=short), small_dataset, tmp_path / "wide.pt")
     assert math.isfinite(tr.train_step()["loss"])

@@ -15,7 +15,7 @@ def test_recipes_are_the_two_cpu_presets_with_their_plan_setting():
         cfg = preset(name)
         assert cfg.train.phases and cfg.train.steps == sum(p.steps for p in cfg.train.phases)
         assert cfg.plan.num_candidates == 64 and cfg.plan.top_k == 5 and cfg.plan.replan_every == 1
-    assert preset("cpu-play").plan.refine_steps == 2 and preset("cpu-noisy").plan.refine_steps == 8
+    assert preset("cpu-play").plan.refine_steps == 2 and preset("cpu-noisy").plan.refine_steps == 2
     assert preset("cpu-play").train.idm_latents == "refined" and preset("cpu-noisy").train.idm_latents == "encoded"
     assert paths("noisy", 2, 0, projector=False)["checkpoint"].name == "pad_cpu-noisy-noproj_seed2.pt"
 

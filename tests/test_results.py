@@ -1,4 +1,5 @@
 import json
+from pathlib import Path
 
 import numpy as np
 
@@ -34,10 +35,10 @@ def test_mean_std_is_the_sample_std_and_cells_say_how_many_seeds():
     assert fmt([]) == "–"
 
 
-def test_the_shipped_read_is_the_seed_0_run_unless_an_earlier_files_read_is_kept(tmp_path):
+def test_the_shipped_read_is_the_seed_0_runs_eval_seed_0_read_and_both_are_tracked(tmp_path):
     from pad_mini.results import shipped_read
 
-    assert shipped_read("noisy", root=tmp_path).name == "cpu-noisy-seed0-evalseed0.json"
-    (tmp_path / "results").mkdir()
-    (tmp_path / "results" / "noisy-evalseed0.json").write_text("{}")
-    assert shipped_read("noisy", root=tmp_path).name == "noisy-evalseed0.json"
+    assert shipped_read("noisy", root=tmp_path) == tmp_path / "results" / "cpu-noisy-seed0-evalseed0.json"
+    data = Path(__file__).resolve().parents[1] / "data"
+    for kind in ("play", "noisy"):                    # the README's table and notebook 06 read these
+        assert shipped_read(kind, root=data).exists(), kind

@@ -9,7 +9,7 @@ For each checkpoint, in one run (so the ratios hold on a shared machine):
   position the energy is read at), float32, and the new path in bfloat16 autocast
   (``Planner.bf16``); with ``--compile`` also ``torch.compile`` of the energy (compile time printed
   separately: it is paid once per process); where the stored T is not ``--than-t``, the new path
-  at that T beside the stored one (the play recipe planned with T = 8 before it took T = 2);
+  at that T beside the stored one (both recipes planned with T = 8 before they took T = 2);
 - whether the paths choose the same plan on fixed inputs (same generator state);
 - one ``Agent.act`` planning call for one environment with 1 torch thread and with torch's default
   threads, side by side, with the other core free and with it busy (a process doing matmuls there,
