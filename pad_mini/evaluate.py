@@ -30,6 +30,7 @@ from .cores import free_cores, stop_workers_on_sigterm
 from .layout import CONTACT, CUBE_XYZ, DATASETS, EFFECTOR_XYZ, TASK_IDS, TASK_NAMES
 from .seeding import derive_seed
 
+LIFTED = 0.2  # a lift of 2 cm (the state's positions are metres x 10) counts as lifted
 PROTOCOL_BATCH = 10  # episodes of a task run side by side (``--envs``): they share the planner's draws
 
 
@@ -234,7 +235,7 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
         per_task[str(task)] = dict(
             name=TASK_NAMES[task], success_rate=float(np.mean([r["success"] for r in recs])),
             mean_length_success=float(np.mean(lengths)) if lengths else None, lengths_success=lengths,
-            lift_rate=float(np.mean([r["max_lift"] > 0.2 for r in recs])),
+            lift_rate=float(np.mean([r["max_lift"] > LIFTED for r in recs])),
             mean_displacement=float(np.mean([r["displacement"] for r in recs])),
             contact_rate=float(np.mean([r["contact_steps"] > 0 for r in recs])), episodes=recs)
         videos.update({str(task): r["video"] for r in parts if r["video"]})

@@ -3,6 +3,8 @@
     reads = recipe_reads("play")                 # {training seed: result dict} for the reads that exist
     mean, std = mean_std(overall(reads))         # percent, std over training seeds (ddof=1)
     shipped_read("play")                         # the path of the shipped file's reported read
+    only_in(a, b)                                # episodes two reads of the same seeds disagree on
+    failures(result)                             # how the failed episodes end
 """
 from __future__ import annotations
 
@@ -11,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .evaluate import LIFTED
 from .reproduce import paths
 
 SEEDS = (0, 1, 2)   # the recipe's training seeds (data/experiments.md, "The recipes")
@@ -52,3 +55,23 @@ def fmt(values) -> str:
         return f"{v[0]:.0f} (1 seed)"
     m, s = mean_std(v)
     return f"{m:.1f} ± {s:.1f} ({v.size} seeds)"
+
+
+def _episodes(result: dict) -> list:
+    return [e for t in result["per_task"].values() for e in t["episodes"]]
+
+
+def only_in(a: dict, b: dict) -> tuple:
+    """Two reads of the same episodes (same eval seed): how many succeed in ``a`` only, in ``b`` only."""
+    ea, eb = _episodes(a), _episodes(b)
+    if [e["seed"] for e in ea] != [e["seed"] for e in eb]:
+        raise ValueError("the two reads ran different episodes (another eval seed or task list)")
+    return (sum(x["success"] and not y["success"] for x, y in zip(ea, eb)),
+            sum(y["success"] and not x["success"] for x, y in zip(ea, eb)))
+
+
+def failures(result: dict) -> dict:
+    """The failed episodes by their end state: ever lifted the cube, still holding it at the end."""
+    failed = [e for e in _episodes(result) if not e["success"]]
+    return dict(failed=len(failed), lifted=sum(e["max_lift"] > LIFTED for e in failed),
+                holding=sum(bool(e["final_contact"]) for e in failed))

@@ -42,3 +42,20 @@ def test_the_shipped_read_is_the_seed_0_runs_eval_seed_0_read_and_both_are_track
     data = Path(__file__).resolve().parents[1] / "data"
     for kind in ("play", "noisy"):                    # the README's table and notebook 06 read these
         assert shipped_read(kind, root=data).exists(), kind
+
+
+def test_only_in_counts_disagreeing_episodes_and_failures_sort_by_end_state():
+    from pad_mini.results import failures, only_in
+
+    ep = lambda seed, ok, lift=0.0, hold=False: dict(seed=seed, success=ok, max_lift=lift, final_contact=hold)  # noqa: E731
+    a = {"per_task": {"1": {"episodes": [ep(1, True), ep(2, False, 0.5, True), ep(3, False)]}}}
+    b = {"per_task": {"1": {"episodes": [ep(1, False), ep(2, True), ep(3, False)]}}}
+    assert only_in(a, b) == (1, 1)
+    assert failures(a) == dict(failed=2, lifted=1, holding=1)
+    c = {"per_task": {"1": {"episodes": [ep(9, True), ep(2, True), ep(3, True)]}}}
+    try:
+        only_in(a, c)
+    except ValueError:
+        pass
+    else:
+        raise AssertionError("reads of different episodes were compared")
