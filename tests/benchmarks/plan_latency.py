@@ -1,6 +1,6 @@
 """Benchmark one planning call (Alg. 2) of the shipped checkpoints at their stored settings (not a test).
 
-    .venv/bin/python tests/benchmarks/plan_latency.py [--checkpoints A.pt B.pt] [--compile] [--than-t 8]
+    .venv/bin/python tests/benchmarks/plan_latency.py [--checkpoints A.pt B.pt] [--compile] [--than-t 8] [--profile]
 
 For each checkpoint, in one run (so the ratios hold on a shared machine):
 - ms per environment of one batched call for 10 environments (the evaluator's batch), and its
@@ -11,6 +11,7 @@ For each checkpoint, in one run (so the ratios hold on a shared machine):
   separately: it is paid once per process); where the stored T is not ``--than-t``, the new path
   at that T beside the stored one (both recipes planned with T = 8 before they took T = 2);
 - whether the paths choose the same plan on fixed inputs (same generator state);
+- with ``--profile``: torch.profiler's table of one batched call on the new path, by self CPU time;
 - one ``Agent.act`` planning call for one environment with 1 torch thread and with torch's default
   threads, side by side, with the other core free and with it busy (a process doing matmuls there,
   as when a learner's notebook runs beside another job).
@@ -64,6 +65,7 @@ def main():
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--compile", action="store_true", help="also time torch.compile of the energy")
     ap.add_argument("--than-t", type=int, default=8, help="also time the new path with this many refinement steps")
+    ap.add_argument("--profile", action="store_true", help="print torch.profiler's table of one batched call")
     a = ap.parse_args()
     default_threads = torch.get_num_threads()
     peak = matmul_peak()
@@ -98,6 +100,12 @@ def main():
             agree, dmax = same_plans(old, p, past, goal)
             print(f"  {label} against the old path on fixed inputs: same chosen candidate in {agree:.0%} of {E} "
                   f"envs, largest first-action difference {dmax:.1e}")
+        if a.profile:
+            from torch.profiler import ProfilerActivity, profile
+
+            with profile(activities=[ProfilerActivity.CPU]) as prof:
+                new.plan(past, goal, record=False)
+            print(prof.key_averages().table(sort_by="self_cpu_time_total", row_limit=15))
         if a.compile:
             comp = load_batch_agent(path, threads=1).planner
             comp.model.energy.compile(dynamic=False)
