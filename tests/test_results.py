@@ -2,6 +2,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from pad_mini.reproduce import paths
 from pad_mini.results import fmt, mean_std, overall, recipe_reads
@@ -53,9 +54,5 @@ def test_only_in_counts_disagreeing_episodes_and_failures_sort_by_end_state():
     assert only_in(a, b) == (1, 1)
     assert failures(a) == dict(failed=2, lifted=1, holding=1)
     c = {"per_task": {"1": {"episodes": [ep(9, True), ep(2, True), ep(3, True)]}}}
-    try:
+    with pytest.raises(ValueError, match="different episodes"):
         only_in(a, c)
-    except ValueError:
-        pass
-    else:
-        raise AssertionError("reads of different episodes were compared")

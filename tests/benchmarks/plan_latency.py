@@ -94,8 +94,8 @@ def main():
         for label, p, t in (("old path", old, t_old), ("new path", new, t_new)):
             flops = count_flops(lambda: p.plan(past, goal, record=False))
             print(f"  {label}, float32: {flops / 1e9:.1f} GFLOP per call, {flops / t / 1e9:.1f} GFLOP/s = "
-                  f"{flops / t / peak:.0%} of matmul (a call's cost is its FLOPs: B x T x the energy's forward "
-                  "and input-gradient)")
+                  f"{flops / t / peak:.0%} of matmul; at the matmul's rate {1000 * flops / peak / E:.0f} ms per env "
+                  "(a call's cost is its FLOPs: B x T x the energy's forward and input-gradient)")
         for label, p in (("new path", new), ("bfloat16", bf16)):
             agree, dmax = same_plans(old, p, past, goal)
             print(f"  {label} against the old path on fixed inputs: same chosen candidate in {agree:.0%} of {E} "
