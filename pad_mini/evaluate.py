@@ -251,6 +251,7 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
         plan_call_ms=1000 * plan_s / max(plan_calls, 1), wall_time_s=wall, env_steps=env_steps,
         env_steps_per_s=env_steps / wall, n_envs=n_envs, workers=workers,
         train_step=ckpt.get("step"), train_wall_time_s=ckpt.get("wall_time_s"), config=ckpt["config"],
+        dataset_fingerprint=ckpt.get("dataset_fingerprint"),   # the split it trained on (None: not stored)
         git_commit=commit, torch_threads=1 if workers > 1 else threads, videos=videos,
         checkpoint_sha256=sha, resumed_batches=resumed)
 

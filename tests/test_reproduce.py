@@ -5,8 +5,9 @@ from dataclasses import replace
 import pytest
 import torch
 
-from pad_mini.config import Phase, preset
 from pad_mini.checkpoint import config_of, load_models, load_raw
+from pad_mini.config import Phase, preset
+from pad_mini.data import fingerprint, load
 from pad_mini.reproduce import RECIPES, main, paths, reproduce, ship
 
 
@@ -40,6 +41,7 @@ def test_four_stages_run_then_resume_without_redoing_finished_work(small_dataset
     assert p["checkpoint"].exists() and p["curve"].exists() and p["result"].exists()
     assert json.loads(p["result"].read_text())["overall_success"] == first["overall_success"]
     assert first["train_step"] == 60 and len(first["per_task"]) == 5
+    assert first["dataset_fingerprint"] == fingerprint(load(small_dataset))   # the split it trained on
     stamp = p["checkpoint"].stat().st_mtime_ns
     p["result"].unlink()                                   # as if stopped during the protocol
     capsys.readouterr()
