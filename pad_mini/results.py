@@ -57,13 +57,14 @@ def fmt(values) -> str:
     return f"{m:.1f} ± {s:.1f} ({v.size} seeds)"
 
 
-def _episodes(result: dict) -> list:
+def episodes(result: dict) -> list:
+    """Every episode of a protocol read, task by task, in the order they ran."""
     return [e for t in result["per_task"].values() for e in t["episodes"]]
 
 
 def only_in(a: dict, b: dict) -> tuple:
     """Two reads of the same episodes (same eval seed): how many succeed in ``a`` only, in ``b`` only."""
-    ea, eb = _episodes(a), _episodes(b)
+    ea, eb = episodes(a), episodes(b)
     if [e["seed"] for e in ea] != [e["seed"] for e in eb]:
         raise ValueError("the two reads ran different episodes (another eval seed or task list)")
     return (sum(x["success"] and not y["success"] for x, y in zip(ea, eb)),
@@ -72,6 +73,6 @@ def only_in(a: dict, b: dict) -> tuple:
 
 def failures(result: dict) -> dict:
     """The failed episodes by their end state: ever lifted the cube, still holding it at the end."""
-    failed = [e for e in _episodes(result) if not e["success"]]
+    failed = [e for e in episodes(result) if not e["success"]]
     return dict(failed=len(failed), lifted=sum(e["max_lift"] > LIFTED for e in failed),
                 holding=sum(bool(e["final_contact"]) for e in failed))
