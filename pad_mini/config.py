@@ -102,6 +102,9 @@ class TrainConfig:
     obs_std_floor: float = 0.05       # normalisation: std floored (joint 5 is almost constant)
     log_every: int = 50               # steps between log lines
     checkpoint_minutes: float = 5.0   # wall-clock minutes between checkpoints
+    ema_decay: float = 0.0            # exponential moving average of f, E, p and g's weights, which
+                                      # then plan and ship (0: none, the paper); warmed up as
+                                      # min(decay, (1 + n) / (10 + n)) after n updates
     phases: tuple = ()                # Phase, ...: a staged schedule (cosine restarts, weights per stage);
                                       # empty: one phase of ``steps`` from lr to lr_min (App. B)
 
@@ -112,6 +115,7 @@ class TrainConfig:
             _check(getattr(self, name) > 0, f"{name} must be positive, got {getattr(self, name)!r}")
         _check(0 <= self.lr_min <= self.lr, f"lr_min must be in [0, lr={self.lr:g}] (a cosine decay "
                                             f"from lr to lr_min), got {self.lr_min!r}")
+        _check(0 <= self.ema_decay < 1, f"ema_decay must be in [0, 1) (0: no average), got {self.ema_decay!r}")
         _check(self.idm_final_steps >= 0, f"idm_final_steps must be >= 0, got {self.idm_final_steps!r}")
         _check(self.idm_latents in ("encoded", "refined"),
                f"idm_latents must be 'encoded' or 'refined', got {self.idm_latents!r}")
@@ -251,6 +255,19 @@ def _cpu_noisy() -> PaDConfig:
                                  idm_latents="encoded"))
 
 
+def _lecture_play() -> PaDConfig:
+    """A play model a learner trains in one sitting (about 40 minutes on two cores): the play
+    architecture, one cosine decay over 9K updates at 1e-3 -> 1e-4 then 3K at 2e-4 -> 2e-5 with the
+    first planned latent weighted 24x (the recipe's last phase), an EMA of the weights (decay 0.999)
+    that plans, and 1,000 final steps of g on encoded and refined latents. Trained on 400 play
+    episodes (``data/README.md``)."""
+    play = _cpu_play()
+    phases = (Phase(9_000, 1e-3, 1e-4), Phase(3_000, 2e-4, 2e-5, first_weight=24.0))
+    return replace(play, name="lecture-play",
+                   train=replace(play.train, steps=sum(p.steps for p in phases), phases=phases,
+                                 idm_final_steps=1000, ema_decay=0.999))
+
+
 def _tiny() -> PaDConfig:
     """A model for tests and fast-mode notebooks: seconds, not minutes. Not for results."""
     return PaDConfig(
@@ -265,7 +282,8 @@ def _tiny() -> PaDConfig:
     )
 
 
-PRESETS = {"paper": _paper, "cpu-play": _cpu_play, "cpu-noisy": _cpu_noisy, "tiny": _tiny}
+PRESETS = {"paper": _paper, "cpu-play": _cpu_play, "cpu-noisy": _cpu_noisy, "lecture-play": _lecture_play,
+           "tiny": _tiny}
 
 
 def preset(name: str, **overrides) -> PaDConfig:

@@ -36,13 +36,19 @@ from .config import preset
 from .cores import free_cores, stop_workers_on_sigterm
 
 RECIPES = {"play": "cpu-play", "noisy": "cpu-noisy"}
+EPISODES = {"lecture-play": 400}   # training episodes a preset's dataset holds when not OGBench's 1000
 
 
-def paths(dataset: str, seed: int, eval_seed: int, root: Path = Path("data"), projector: bool = True) -> dict:
-    name = RECIPES[dataset] + ("" if projector else "-noproj")
-    return dict(dataset=root / "datasets" / f"cube-single-{dataset}-v0.npz",
+def paths(dataset: str, seed: int, eval_seed: int, root: Path = Path("data"), projector: bool = True,
+          recipe: str | None = None) -> dict:
+    recipe = recipe or RECIPES[dataset]
+    name = recipe + ("" if projector else "-noproj")
+    episodes = EPISODES.get(recipe, 1000)
+    folder = root / "datasets" / ("" if episodes == 1000 else f"{episodes}ep")
+    return dict(dataset=folder / f"cube-single-{dataset}-v0.npz", episodes=episodes,
                 checkpoint=root / "checkpoints" / f"pad_{name}_seed{seed}.pt",
                 result=root / "results" / f"{name}-seed{seed}-evalseed{eval_seed}.json",
+                curveset=root / "results" / f"{name}-seed{seed}-curveset.json",
                 curve=root / "results" / f"{name}-seed{seed}-curve.png")
 
 
@@ -76,42 +82,53 @@ def ship(dataset: str, seed: int = 0, root: Path = Path("data"), plan=None) -> P
     return dst
 
 
-def stage(n: int, what: str) -> None:
-    print(f"[{n}/4] {what}", flush=True)
+def stage(n: int, what: str, of: int = 4) -> None:
+    print(f"[{n}/{of}] {what}", flush=True)
 
 
 def reproduce(dataset: str, seed: int = 0, eval_seed: int = 0, threads: int | None = None,
               workers: int | None = None, root: Path = Path("data"), episodes: int = 20,
-              progress: bool = True, cfg=None, projector: bool = True) -> dict:
-    """Run the four stages for one recipe and training seed; return the protocol's result dict.
-    ``cfg`` replaces the recipe preset (tests train the tiny preset through the same stages);
-    ``projector=False`` is the ablation of Table 4 (refinement without p)."""
+              progress: bool = True, cfg=None, projector: bool = True, recipe: str | None = None,
+              curve: int | None = None) -> dict:
+    """Run the stages for one recipe and training seed; return the protocol's result dict.
+    ``recipe`` names another preset than the dataset's recipe (``lecture-play``); ``cfg`` replaces
+    the preset (tests train the tiny preset through the same stages); ``projector=False`` is the
+    ablation of Table 4 (refinement without p). ``curve``: keep the weights every ``curve`` updates
+    (-1: a ninth of the run) and read them on the curve set (``pad_mini.curve``)."""
+    from .curve import default_every, read_curve
     from .evaluate import evaluate, write_result
     from .train import train
 
     if dataset not in RECIPES:
         raise ValueError(f"unknown dataset {dataset!r}; choose one of {', '.join(RECIPES)}")
-    p = paths(dataset, seed, eval_seed, root, projector)
-    cfg = cfg or preset(RECIPES[dataset])
+    if recipe is not None:
+        preset(recipe)                                  # an unknown preset fails here, before any work
+    if not 0 <= seed < 2**63 or not 0 <= eval_seed < 2**63:
+        raise ValueError(f"--seed and --eval-seed must be in [0, 2**63), got {seed} and {eval_seed}")
+    p = paths(dataset, seed, eval_seed, root, projector, recipe)
+    cfg = cfg or preset(recipe or RECIPES[dataset])
     if not projector:
         cfg = replace(cfg, name=cfg.name + "-noproj", model=replace(cfg.model, use_projector=False))
+    every = 0 if curve is None else default_every(cfg.train.steps) if curve == -1 else curve
+    n = 5 if every else 4
     t0 = time.time()
 
-    stage(1, f"dataset {p['dataset']}")
+    stage(1, f"dataset {p['dataset']}", n)
     if p["dataset"].exists():
         data_mod.validate_file(p["dataset"])
-    elif data_mod.main(["generate", "--dataset", f"cube-single-{dataset}-v0", "--episodes", "1000",
+    elif data_mod.main(["generate", "--dataset", f"cube-single-{dataset}-v0", "--episodes", str(p["episodes"]),
                         "--seed", "0", "--out", str(p["dataset"]), "--workers", "2"]) != 0:  # data/README.md's command
         raise ValueError(f"generating {p['dataset']} failed (its error is above)")
 
-    stage(2, f"train {cfg.name} with seed {seed} -> {p['checkpoint']}")
+    stage(2, f"train {cfg.name} with seed {seed} -> {p['checkpoint']}", n)
     if trained(p["checkpoint"], cfg):
         print(f"    {p['checkpoint']} is complete", flush=True)
-    else:
+    else:   # a log without a checkpoint (a run killed before its first one) cannot resume: it restarts
         train(cfg, p["dataset"], p["checkpoint"], seed=seed, resume=p["checkpoint"].exists(),
-              progress=progress, threads=free_cores() if threads is None else threads)
+              overwrite=not p["checkpoint"].exists(), progress=progress, snapshot_every=every,
+              threads=free_cores() if threads is None else threads)
 
-    stage(3, f"protocol, eval seed {eval_seed} -> {p['result']}")
+    stage(3, f"protocol, eval seed {eval_seed} -> {p['result']}", n)
     if p["result"].exists():
         res = json.loads(p["result"].read_text())
         print(f"    {p['result']} exists", flush=True)
@@ -122,10 +139,15 @@ def reproduce(dataset: str, seed: int = 0, eval_seed: int = 0, threads: int | No
                        workers=free_cores() if workers is None else workers, progress=progress,
                        **asdict(cfg.plan))
         res["command"] = (f"python -m pad_mini.reproduce --dataset {dataset} --seed {seed} "
-                          f"--eval-seed {eval_seed}" + ("" if projector else " --no-projector"))
+                          f"--eval-seed {eval_seed}" + ("" if projector else " --no-projector")
+                          + (f" --preset {recipe}" if recipe else ""))
         write_result(res, p["result"], partial)
 
-    stage(4, f"learning curve -> {p['curve']}")
+    if every:
+        stage(4, f"success against training time on the curve set -> {p['curveset']}", n)
+        read_curve(p["checkpoint"], p["curveset"], workers=workers, progress=progress)
+
+    stage(n, f"learning curve -> {p['curve']}", n)
     import matplotlib.pyplot as plt
 
     from .figures import plot_training_curve  # plotting only here: the method never imports it
@@ -147,9 +169,15 @@ def main(argv=None) -> int:
                     help="torch threads for training (default: 2 where two cores are free, else 1)")
     ap.add_argument("--workers", type=int, default=None, help="evaluation processes (default as --threads)")
     ap.add_argument("--no-projector", action="store_true", help="the projector ablation (Table 4)")
+    ap.add_argument("--preset", default=None, help="another preset than the dataset's recipe (lecture-play)")
+    ap.add_argument("--curve", type=int, nargs="?", const=-1, default=None, metavar="EVERY",
+                    help="keep the weights every EVERY updates (default: a ninth of the run) and read each "
+                         "on the curve set (5 tasks x 10 episodes, eval seed 2000; about 2-3 min a point)")
     ap.add_argument("--ship", action="store_true",
                     help="then write the run as data/checkpoints/pad_cpu_cube-single-DATASET.pt (weights only)")
     args = ap.parse_args(argv)
+    from .train import Interrupted
+
     stop_workers_on_sigterm()
     try:
         for flag, v in (("--threads", args.threads), ("--workers", args.workers)):
@@ -157,10 +185,17 @@ def main(argv=None) -> int:
                 raise ValueError(f"{flag} must be at least 1, got {v}")
         if args.ship and args.no_projector:
             raise ValueError("--ship writes the recipe's shipped file; the projector ablation is not shipped")
+        if args.ship and args.preset:
+            raise ValueError("--ship writes the recipe's shipped file; train the recipe (no --preset)")
+        if args.curve is not None and args.curve < 1 and args.curve != -1:
+            raise ValueError(f"--curve EVERY must be a positive number of updates, got {args.curve}")
         reproduce(args.dataset, args.seed, args.eval_seed, args.threads, args.workers,
-                  projector=not args.no_projector)
+                  projector=not args.no_projector, recipe=args.preset, curve=args.curve)
         if args.ship:
             ship(args.dataset, args.seed)
+    except Interrupted as e:
+        print(f"interrupted: {e}", file=sys.stderr)
+        return 130
     except (FileNotFoundError, FileExistsError, ValueError, FloatingPointError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import signal
 import sys
 import time
 from dataclasses import replace
@@ -23,6 +25,7 @@ from . import data as data_mod
 from .checkpoint import FORMAT, config_of, default_device, load_raw, save_atomic
 from .config import PaDConfig, preset
 from .cores import free_cores
+from .curve import snapshot_dir
 from .model import PaD, InverseDynamics
 from .normalize import Normalizer
 from .refine import refine
@@ -111,11 +114,30 @@ def make_optimizers(model: PaD, idm: InverseDynamics, cfg: PaDConfig):
     return opt, torch.optim.Adam(idm.parameters(), lr=cfg.train.idm_lr)
 
 
-class Trainer:
-    """Holds everything a run needs; ``run()`` trains to ``cfg.train.steps`` with checkpoints."""
+def ema_of(module: torch.nn.Module, decay: float) -> torch.optim.swa_utils.AveragedModel:
+    """An exponential moving average of ``module``'s weights (torch's ``AveragedModel``), warmed up
+    so that early copies do not remember the initialisation: after n updates the decay is
+    min(decay, (1 + n) / (10 + n))."""
+    def lerp(averaged, current, n):
+        d = min(decay, (1 + float(n)) / (10 + float(n)))
+        torch._foreach_lerp_(averaged, current, 1 - d)               # avg <- d avg + (1 - d) current
+    return torch.optim.swa_utils.AveragedModel(module, multi_avg_fn=lerp)
 
-    def __init__(self, cfg: PaDConfig, dataset_path, out, seed: int = 0, device=None):
+
+class Interrupted(Exception):
+    """Training stopped by SIGINT or SIGTERM at a step boundary, after writing its checkpoint."""
+
+
+class Trainer:
+    """Holds everything a run needs; ``run()`` trains to ``cfg.train.steps`` with checkpoints.
+
+    ``snapshot_every`` (updates, 0: none): keep the planning weights at every multiple in
+    ``NAME.snapshots/step{N}.pt`` (and the un-averaged ones in ``step{N}-raw.pt`` when the run
+    keeps an EMA), for success against training time (``pad_mini.curve``)."""
+
+    def __init__(self, cfg: PaDConfig, dataset_path, out, seed: int = 0, device=None, snapshot_every: int = 0):
         self.cfg, self.out, self.device = cfg, Path(out), default_device(device)
+        self.snapshot_every = snapshot_every
         self.dataset_path = str(dataset_path)
         ds = data_mod.load(dataset_path)
         obs = ds["observations"]
@@ -129,22 +151,45 @@ class Trainer:
         self.model = PaD(cfg).to(self.device)
         self.idm = InverseDynamics(cfg.model).to(self.device)
         self.opt, self.idm_opt = make_optimizers(self.model, self.idm, cfg)
+        d = cfg.train.ema_decay                     # the averaged copies plan; None once g's final steps began
+        self.ema = (ema_of(self.model, d), ema_of(self.idm, d)) if d > 0 else None
         self.gen = torch.Generator().manual_seed(seed)
         self.seed, self.step, self.idm_step, self.wall = seed, 0, 0, 0.0
         self.log_path = self.out.with_suffix(".log.jsonl")
 
     # -- checkpoints ---------------------------------------------------------------------
-    def state(self) -> dict:
-        return {"format": FORMAT, "config": self.cfg.to_dict(), "model": self.model.state_dict(),
-                "idm": self.idm.state_dict(), "optimizer": self.opt.state_dict(),
-                "idm_optimizer": self.idm_opt.state_dict(),
+    def planning_weights(self) -> dict:
+        """What plans: the EMA copies while the run keeps them, else the trained weights."""
+        model, idm = (e.module for e in self.ema) if self.ema else (self.model, self.idm)
+        return {"model": model.state_dict(), "idm": idm.state_dict()}
+
+    def weights_only(self) -> dict:
+        """An evaluable checkpoint without what only resuming needs (a snapshot, a shipped file)."""
+        return {"format": FORMAT, "config": self.cfg.to_dict(), **self.planning_weights(),
                 "normalizer": self.norm.state_dict(), "step": self.step, "idm_step": self.idm_step,
-                "rng": self.gen.get_state(), "seed": self.seed, "wall_time_s": self.wall,
-                "dataset": self.dataset_path, "dataset_fingerprint": self.dataset_fingerprint,
-                "num_parameters": self.model.num_parameters()}
+                "seed": self.seed, "wall_time_s": self.wall, "dataset": self.dataset_path,
+                "dataset_fingerprint": self.dataset_fingerprint, "num_parameters": self.model.num_parameters()}
+
+    def state(self) -> dict:
+        """``model`` and ``idm`` hold the planning weights (what ``load_models`` reads); with an EMA,
+        ``raw`` holds the trained ones the optimizer steps."""
+        st = dict(self.weights_only(), optimizer=self.opt.state_dict(), idm_optimizer=self.idm_opt.state_dict(),
+                  rng=self.gen.get_state())
+        if self.ema:
+            st.update(raw={"model": self.model.state_dict(), "idm": self.idm.state_dict()},
+                      ema_updates=int(self.ema[0].n_averaged))
+        return st
 
     def save(self) -> None:
         save_atomic(self.state(), self.out)
+
+    def snapshot(self) -> None:
+        """Keep this step's planning weights (and, with an EMA, the trained ones) for the curve."""
+        folder = snapshot_dir(self.out)
+        save_atomic(dict(self.weights_only(), weights="ema" if self.ema else "raw"), folder / f"step{self.step:07d}.pt")
+        if self.ema:
+            save_atomic(dict(self.weights_only(), model=self.model.state_dict(), idm=self.idm.state_dict(),
+                             weights="raw"), folder / f"step{self.step:07d}-raw.pt")
 
     def load(self, path) -> None:
         """Resume the run stored in ``path``: same model and training settings, same seed, same split.
@@ -166,8 +211,18 @@ class Trainer:
             raise ValueError(f"{path} was trained on a split with fingerprint {ck['dataset_fingerprint']}, "
                              f"{self.dataset_path} has {self.dataset_fingerprint}: give the dataset it "
                              "trained on (the same generate command can write another split on another CPU)")
-        self.model.load_state_dict(ck["model"])
-        self.idm.load_state_dict(ck["idm"])
+        if "raw" in ck:                                  # a run with an EMA, before g's final steps
+            if not self.ema:
+                raise ValueError(f"{path} keeps an EMA of its weights; resume it with its ema_decay")
+            self.model.load_state_dict(ck["raw"]["model"])
+            self.idm.load_state_dict(ck["raw"]["idm"])
+            for e, part in zip(self.ema, ("model", "idm")):
+                e.module.load_state_dict(ck[part])
+                e.n_averaged.fill_(ck["ema_updates"])
+        else:                                            # no EMA, or it already replaced the weights
+            self.model.load_state_dict(ck["model"])
+            self.idm.load_state_dict(ck["idm"])
+            self.ema = None
         self.opt.load_state_dict(ck["optimizer"])
         self.idm_opt.load_state_dict(ck["idm_optimizer"])
         self.norm = Normalizer.from_state_dict(ck["normalizer"])
@@ -185,7 +240,8 @@ class Trainer:
         phase, _ = tc.phase_at(self.step)                                 # this update's lr, weights, goals
         self.model.train()
         w = self.sampler.sample(tc.batch_size, self.gen, phase.goal_min)
-        where = f"at step {self.step + 1}; the last good checkpoint is {self.out} (step <= {self.step})"
+        where = (f"at step {self.step + 1}; the last good checkpoint is {self.out} (step <= {self.step})"
+                 if self.out.exists() else f"at step {self.step + 1}, before the first checkpoint")
         try:
             loss, stats, z_past, z_clean = pad_loss(self.model, self.norm, w, self.gen, tc.refine_steps,
                                                     self.device, with_stats, phase.first_weight,
@@ -205,6 +261,9 @@ class Trainer:
         self.idm_opt.zero_grad(set_to_none=True)
         l_idm.backward()
         self.idm_opt.step()
+        if self.ema:
+            self.ema[0].update_parameters(self.model)
+            self.ema[1].update_parameters(self.idm)
         self.step += 1
         stats.update(loss=loss.item(), idm_loss=l_idm.item(), grad_norm=float(gnorm),
                      eta=self.model.eta.item(), lr=lr)
@@ -235,59 +294,153 @@ class Trainer:
 
     def run(self, stop_at: int | None = None, progress: bool = True, callback=None) -> None:
         """Train to ``cfg.train.steps`` (or ``stop_at``), then fine-tune g; checkpoint as we go.
-        ``callback(row)`` sees every log row (a notebook's live plot)."""
+        ``callback(row)`` sees every log row (a notebook's live plot). SIGINT or SIGTERM stop it at
+        the next step boundary with a checkpoint, raising ``Interrupted``."""
         from tqdm.auto import tqdm
 
         tc = self.cfg.train
         end = tc.steps if stop_at is None else min(tc.steps, stop_at)
         last_ckpt = t0 = time.time()
+        stop = []
 
         def tick():  # training time so far, excluding checkpoint writes
             nonlocal t0
             self.wall += time.time() - t0
             t0 = time.time()
 
-        bar = tqdm(total=end, initial=self.step, desc=f"train {self.cfg.name}", disable=not progress)
-        while self.step < end:
-            log_now = (self.step + 1) % tc.log_every == 0 or self.step + 1 == end
-            stats = self.train_step(with_stats=log_now)
-            bar.update(1)
-            if log_now:
-                tick()
-                row = {"phase": "pad", "step": self.step, "wall_time_s": round(self.wall, 2), **stats}
-                self._log(row)
-                bar.set_postfix(loss=f"{stats['loss']:.4f}", eta=f"{stats['eta']:.2f}")
-                if callback is not None:
-                    callback(row)
-            if time.time() - last_ckpt > 60 * tc.checkpoint_minutes:
+        def boundary():  # between two updates: a periodic checkpoint, or the one an interrupt asked for
+            nonlocal last_ckpt, t0
+            if stop or time.time() - last_ckpt > 60 * tc.checkpoint_minutes:
                 tick()
                 self.save()
                 last_ckpt = t0 = time.time()
-        bar.close()
-        if self.step >= tc.steps:
-            for _ in tqdm(range(self.idm_step, tc.idm_final_steps), desc="inverse dynamics", disable=not progress):
-                loss = self.idm_finetune_step()
-                if self.idm_step % tc.log_every == 0 or self.idm_step == tc.idm_final_steps:
-                    self._log({"phase": "idm", "step": self.idm_step, "idm_loss": loss})
-        tick()
-        self.save()
+            if stop:
+                raise Interrupted(f"stopped by {stop[0]} at step {self.step} (g: {self.idm_step}); {self.out} "
+                                  "is saved: run the same command with --resume to continue")
+
+        handlers = {}
+        if threading_main():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                handlers[sig] = signal.signal(sig, lambda n, f: stop.append(signal.Signals(n).name))
+        try:
+            bar = tqdm(total=end, initial=self.step, desc=f"train {self.cfg.name}", disable=not progress)
+            while self.step < end:
+                log_now = (self.step + 1) % tc.log_every == 0 or self.step + 1 == end
+                stats = self.train_step(with_stats=log_now)
+                bar.update(1)
+                if log_now:
+                    tick()
+                    row = {"phase": "pad", "step": self.step, "wall_time_s": round(self.wall, 2), **stats}
+                    self._log(row)
+                    bar.set_postfix(loss=f"{stats['loss']:.4f}", eta=f"{stats['eta']:.2f}")
+                    if callback is not None:
+                        callback(row)
+                if self.snapshot_every and self.step % self.snapshot_every == 0:
+                    tick()
+                    self.snapshot()
+                    t0 = time.time()
+                boundary()
+            bar.close()
+            if self.step >= tc.steps:
+                if self.ema:  # g's final steps decode the averaged encoder's latents: it now plans alone
+                    self.model.load_state_dict(self.ema[0].module.state_dict())
+                    self.idm.load_state_dict(self.ema[1].module.state_dict())
+                    self.ema = None
+                for _ in tqdm(range(self.idm_step, tc.idm_final_steps), desc="inverse dynamics", disable=not progress):
+                    loss = self.idm_finetune_step()
+                    if self.idm_step % tc.log_every == 0 or self.idm_step == tc.idm_final_steps:
+                        self._log({"phase": "idm", "step": self.idm_step, "idm_loss": loss})
+                    boundary()
+            tick()
+            self.save()
+        finally:
+            for sig, h in handlers.items():
+                signal.signal(sig, h)
+
+
+def threading_main() -> bool:
+    """Signal handlers can be set only from the main thread (a notebook kernel's is)."""
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
+
+
+class RunLock:
+    """``NAME.lock`` beside a checkpoint while a run writes it: a second run on the same ``--out``
+    is refused (a lock whose process has died is taken over)."""
+
+    def __init__(self, out):
+        self.path = Path(out).with_name(Path(out).name + ".lock")
+
+    def __enter__(self):
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        for _ in range(2):
+            try:
+                fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+            except FileExistsError:
+                try:
+                    pid = int(self.path.read_text() or 0)
+                except (OSError, ValueError):
+                    pid = 0
+                if pid and _alive(pid):
+                    raise FileExistsError(f"another run (pid {pid}) is writing {self.path.with_suffix('')}: "
+                                          "wait for it or choose another --out") from None
+                self.path.unlink(missing_ok=True)        # stale: its process is gone
+                continue
+            os.write(fd, str(os.getpid()).encode())
+            os.close(fd)
+            return self
+        raise FileExistsError(f"cannot take the lock {self.path}")
+
+    def __exit__(self, *exc):
+        self.path.unlink(missing_ok=True)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def run_files(out) -> list[Path]:
+    """Everything a run writes beside ``out``: the checkpoint, its log, its snapshots."""
+    out = Path(out)
+    return [p for p in (out, out.with_suffix(".log.jsonl"), snapshot_dir(out)) if p.exists()]
 
 
 def train(cfg: PaDConfig, dataset, out, seed: int = 0, resume: bool = False, device=None,
-          stop_at: int | None = None, progress: bool = True, callback=None, threads: int | None = 1) -> Trainer:
+          stop_at: int | None = None, progress: bool = True, callback=None, threads: int | None = 1,
+          overwrite: bool = False, snapshot_every: int = 0) -> Trainer:
     """Python entry point (notebooks, tests): build a Trainer, optionally resume ``out``, run.
 
-    ``threads``: torch's intra-op threads for this process (None leaves torch's default). Measured in
+    A fresh run refuses an ``out`` whose checkpoint, log or snapshots exist, unless ``overwrite``
+    (which deletes them first); ``resume`` continues the checkpoint. ``threads``: torch's intra-op
+    threads for this process (None leaves torch's default). Measured in
     ``tests/benchmarks/train_throughput.py``: two threads train 1.73x faster than one on an idle
     2-core machine (faster than two gloo processes), but wait on each other when a core is busy."""
+    import shutil
+
     if threads is not None:
         torch.set_num_threads(threads)
-    if not resume and Path(out).exists():
-        raise FileExistsError(f"{out} exists: pass resume=True (--resume) to continue it, or choose a new out")
-    tr = Trainer(cfg, dataset, out, seed, device)
-    if resume:
-        tr.load(out)
-    tr.run(stop_at=stop_at, progress=progress, callback=callback)
+    out = Path(out)
+    with RunLock(out):
+        found = run_files(out)
+        if resume and not out.exists():
+            raise FileNotFoundError(f"{out} does not exist: there is nothing to resume (drop --resume)")
+        if not resume and found:
+            if not overwrite:
+                raise FileExistsError(f"{', '.join(map(str, found))} exist(s): pass --resume to continue "
+                                      "that run, --overwrite to replace it, or choose a new --out")
+            for p in found:
+                shutil.rmtree(p) if p.is_dir() else p.unlink()
+        tr = Trainer(cfg, dataset, out, seed, device, snapshot_every)
+        if resume:
+            tr.load(out)
+        tr.run(stop_at=stop_at, progress=progress, callback=callback)
     return tr
 
 
@@ -306,6 +459,12 @@ def main(argv=None) -> int:
     ap.add_argument("--no-projector", action="store_true", help="the projector ablation (Table 4)")
     ap.add_argument("--seed", type=int, default=0, help="initialisation and window draws")
     ap.add_argument("--resume", action="store_true", help="continue the run stored in --out")
+    ap.add_argument("--overwrite", action="store_true", help="replace the run stored in --out (and its log)")
+    ap.add_argument("--ema-decay", type=float, default=None,
+                    help="average the weights that plan with this decay (default: the preset's; 0: none)")
+    ap.add_argument("--curve", type=int, nargs="?", const=-1, default=None, metavar="EVERY",
+                    help="keep the weights every EVERY updates (default: a ninth of the run) and read "
+                         "each on the curve set after training (pad_mini.curve)")
     ap.add_argument("--stop-at", type=int, default=None, help="stop (with a checkpoint) at this step")
     ap.add_argument("--threads", type=int, default=None,
                     help="torch CPU threads (default: 2 where two cores are free, else 1)")
@@ -313,8 +472,9 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     try:
         cfg = preset(args.preset)
-        over = {k: v for k, v in dict(steps=args.steps, batch_size=args.batch_size, lr=args.lr,
-                                      lr_min=args.lr_min, refine_steps=args.refine_steps).items() if v is not None}
+        over = {k: v for k, v in dict(steps=args.steps, batch_size=args.batch_size, lr=args.lr, lr_min=args.lr_min,
+                                      refine_steps=args.refine_steps, ema_decay=args.ema_decay).items()
+                if v is not None}
         if cfg.train.phases and {"steps", "lr", "lr_min"} & set(over):
             raise ValueError(f"preset {cfg.name!r} trains in {len(cfg.train.phases)} phases of its own "
                              f"({cfg.train.steps} updates): --steps, --lr and --lr-min set single-phase runs; "
@@ -328,8 +488,24 @@ def main(argv=None) -> int:
             cfg = replace(cfg, model=replace(cfg.model, use_projector=False))
         if args.threads is not None and args.threads < 1:
             raise ValueError(f"--threads must be at least 1, got {args.threads}")
+        if args.resume and args.overwrite:
+            raise ValueError("--resume continues the run in --out and --overwrite replaces it: choose one")
+        if not 0 <= args.seed < 2**63:
+            raise ValueError(f"--seed must be in [0, 2**63), got {args.seed}")
+        from .curve import default_every
+        every = 0 if args.curve is None else default_every(cfg.train.steps) if args.curve == -1 else args.curve
+        if every < 0:
+            raise ValueError(f"--curve EVERY must be a positive number of updates, got {args.curve}")
         tr = train(cfg, args.dataset, args.out, args.seed, args.resume, args.device, args.stop_at,
-                   threads=free_cores() if args.threads is None else args.threads)
+                   threads=free_cores() if args.threads is None else args.threads, overwrite=args.overwrite,
+                   snapshot_every=every)
+        if every and tr.step >= cfg.train.steps:
+            from .curve import read_curve
+
+            read_curve(args.out)
+    except Interrupted as e:
+        print(f"interrupted: {e}", file=sys.stderr)
+        return 130
     except (FileNotFoundError, FileExistsError, ValueError, FloatingPointError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -229,3 +229,79 @@ def test_a_checkpoint_from_before_the_clean_up_loads_or_names_its_unknown_field(
     torch.save(ck, old)
     with pytest.raises(ValueError, match=r"PlanConfig.warm_start = 8 is unknown .* format pad_mini/1"):
         load_models(old)
+
+
+def _rows(path):
+    return [json.loads(l) for l in path.read_text().splitlines()]
+
+
+def _ema_cfg(steps=40):
+    cfg = preset("tiny")
+    return replace(cfg, train=replace(cfg.train, steps=steps, log_every=5, idm_final_steps=10, ema_decay=0.9))
+
+
+def test_ema_plans_and_ships_and_resumes_exactly(small_dataset, tmp_path):
+    """With an EMA the checkpoint's planning weights are the average, the trained ones sit in
+    ``raw``; snapshots keep both; a run stopped and resumed equals the uninterrupted one."""
+    cfg = _ema_cfg()
+    a = train(cfg, small_dataset, tmp_path / "a.pt", progress=False, snapshot_every=10)
+    train(cfg, small_dataset, tmp_path / "b.pt", progress=False, stop_at=15, snapshot_every=10)
+    ck = load_raw(tmp_path / "b.pt")
+    assert ck["step"] == 15 and ck["ema_updates"] == 15 and "raw" in ck
+    assert not torch.equal(ck["model"]["eta_raw"], ck["raw"]["model"]["eta_raw"])   # the average differs
+    b = train(cfg, small_dataset, tmp_path / "b.pt", progress=False, resume=True, snapshot_every=10)
+    for x, y in zip(a.model.parameters(), b.model.parameters()):
+        assert torch.equal(x, y)
+    assert [r.get("loss") for r in _rows(tmp_path / "a.log.jsonl")] == [r.get("loss") for r in _rows(tmp_path / "b.log.jsonl")]
+    names = sorted(p.name for p in (tmp_path / "a.snapshots").iterdir())
+    assert names == [f"step{n:07d}{s}.pt" for n in (10, 20, 30, 40) for s in ("-raw", "")]
+    snap = load_raw(tmp_path / "a.snapshots" / "step0000040.pt")
+    final = load_raw(tmp_path / "a.pt")
+    assert "raw" not in final and "optimizer" not in snap and snap["weights"] == "ema"
+    for k, v in snap["model"].items():   # g's final steps ran on the averaged encoder, which now plans
+        assert torch.equal(v, final["model"][k]), k
+
+
+def test_ctrl_c_saves_and_resume_gives_the_same_losses(small_dataset, tmp_path, capsys):
+    """SIGINT stops training at the next step boundary with a checkpoint and one line; rerun with
+    --resume, the losses are the uninterrupted run's."""
+    import os
+    import signal
+
+    from pad_mini.train import Interrupted
+
+    cfg = _ema_cfg(30)
+    train(cfg, small_dataset, tmp_path / "a.pt", progress=False)
+
+    def ctrl_c(row):
+        if row["step"] == 10:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    with pytest.raises(Interrupted, match="--resume"):
+        train(cfg, small_dataset, tmp_path / "b.pt", progress=False, callback=ctrl_c)
+    assert load_raw(tmp_path / "b.pt")["step"] == 10
+    assert not (tmp_path / "b.pt.lock").exists()
+    train(cfg, small_dataset, tmp_path / "b.pt", progress=False, resume=True)
+    assert [r.get("loss") for r in _rows(tmp_path / "a.log.jsonl")] == [r.get("loss") for r in _rows(tmp_path / "b.log.jsonl")]
+
+
+def test_a_fresh_run_refuses_old_records_and_a_second_run(small_dataset, tmp_path, capsys):
+    """A log left without a checkpoint is not appended to; a lock held by a live process refuses a
+    second run on the same --out; --overwrite replaces the old records."""
+    import os
+
+    out = tmp_path / "r.pt"
+    log = out.with_suffix(".log.jsonl")
+    log.write_text('{"phase": "pad", "step": 5}\n')
+    args = ["--dataset", str(small_dataset), "--preset", "tiny", "--steps", "5", "--out", str(out)]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--overwrite" in err and log.read_text().count("\n") == 1
+    lock = out.with_name(out.name + ".lock")
+    lock.write_text(str(os.getppid()))                                  # a live process holds it
+    assert main(args + ["--overwrite"]) == 2 and "another run" in capsys.readouterr().err
+    lock.write_text("999999999")                                       # a dead one: taken over
+    assert main(args + ["--overwrite"]) == 0 and not lock.exists()
+    assert [r["step"] for r in _rows(log) if r["phase"] == "pad"] == [5]
+    assert main(args + ["--resume", "--overwrite"]) == 2
+    assert main(args + ["--seed", str(2**64)]) == 2 and "--seed" in capsys.readouterr().err

@@ -1,0 +1,147 @@
+"""Success against training time: a run's snapshots read in closed loop on the curve set.
+
+    python -m pad_mini.train ... --curve           # keep weights every ninth of the run, then read them
+    python -m pad_mini.curve data/checkpoints/NAME.pt [--episodes 10] [--weights both]
+
+A run trained with ``--curve`` keeps its planning weights every few updates in ``NAME.snapshots/``
+(``pad_mini.train.Trainer.snapshot``). Each is read with the OGBench protocol's five tasks on the
+**curve set**: eval seed ``CURVE_SEED`` (the reported numbers use seed 0, choices the selection set
+1000), ``CURVE_EPISODES`` episodes per task; the finished run (after g's final steps) is the last
+point. The points go to ``NAME-curve.json`` beside the checkpoint, one per snapshot with its
+update, training wall time and per-episode outcomes; a read that is stopped resumes point by point.
+Baselines that keep snapshots in the same layout (``pad_mini.baselines --snapshot-every``) are read
+the same way.
+"""
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import sys
+import time
+from pathlib import Path
+
+from .cores import free_cores, stop_workers_on_sigterm
+from .layout import TASK_IDS
+
+CURVE_SEED = 2000      # disjoint from seed 0 (reported) and 1000 (selection set): pad_mini.evaluate.episode_seed
+CURVE_EPISODES = 10    # per task: 50 episodes a point, one standard error about 7 points at 50 %
+
+
+def default_every(steps: int) -> int:
+    """A ninth of the run, rounded to 500 updates (at least 1)."""
+    return max(1, round(steps / 9 / 500) * 500) if steps >= 4500 else max(1, steps // 9)
+
+
+def snapshot_dir(out) -> Path:
+    """Where a run keeps the weights it had every few updates: ``NAME.snapshots/`` beside ``NAME.pt``."""
+    out = Path(out)
+    return out.with_name(out.stem + ".snapshots")
+
+
+def curve_path(out) -> Path:
+    out = Path(out)
+    return out.with_name(out.stem + "-curve.json")
+
+
+def snapshots(out, weights: str = "planning") -> list[Path]:
+    """The run's snapshot files in update order: ``planning`` (what plans: the EMA when the run keeps
+    one), ``raw`` (the un-averaged weights of an EMA run) or ``both``."""
+    files = sorted(snapshot_dir(out).glob("step*.pt"))
+    raw = [f for f in files if f.stem.endswith("-raw")]
+    plan = [f for f in files if not f.stem.endswith("-raw")]
+    return {"planning": plan, "raw": raw, "both": plan + raw}[weights]
+
+
+def _sha(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+
+
+def read_curve(out, result=None, episodes: int = CURVE_EPISODES, tasks=TASK_IDS, weights: str = "planning",
+               workers: int | None = None, progress: bool = True, final: bool = True) -> dict:
+    """Read every snapshot of the run ``out`` (and, with ``final``, the finished checkpoint) on the
+    curve set; write and return the curve (``result``, default ``NAME-curve.json``)."""
+    import torch
+
+    from .checkpoint import load_raw
+    from .evaluate import evaluate, write_result
+
+    out = Path(out)
+    result = Path(result) if result is not None else curve_path(out)
+    if episodes < 1:
+        raise ValueError(f"episodes must be at least 1, got {episodes}")
+    if weights not in ("planning", "raw", "both"):
+        raise ValueError(f"weights must be planning, raw or both, got {weights!r}")
+    files = snapshots(out, weights)
+    if final and out.exists():
+        files.append(out)
+    if not files:
+        raise FileNotFoundError(f"{snapshot_dir(out)} holds no snapshots: train with --curve")
+    setting = dict(seed=CURVE_SEED, episodes_per_task=episodes, tasks=list(tasks))
+    curve = dict(run=str(out), **setting, points=[])
+    if result.exists():
+        old = json.loads(result.read_text())
+        if {k: old.get(k) for k in setting} != setting:
+            raise ValueError(f"{result} holds a curve read with {({k: old.get(k) for k in setting})}, not "
+                             f"{setting}: choose another result file or delete it")
+        curve = old
+    done = {p["checkpoint_sha256"] for p in curve["points"]}
+    workers = free_cores() if workers is None else workers
+    for f in files:
+        sha = _sha(f)
+        if sha in done:
+            continue
+        if f == out:
+            from .baselines import FORMAT as GCBC_FORMAT
+            from .checkpoint import READABLE, config_of
+
+            ck = load_raw(out, formats=READABLE + (GCBC_FORMAT,))
+            if ck["format"] != GCBC_FORMAT:
+                tc = config_of(ck).train
+                if ck["step"] < tc.steps or ck.get("idm_step", 0) < tc.idm_final_steps:
+                    continue                                   # unfinished: only its snapshots count
+        t0 = time.time()
+        partial = result.with_name(result.name + f".{sha}.partial.jsonl")
+        res = evaluate(f, episodes=episodes, tasks=tasks, seed=CURVE_SEED, workers=workers, partial=partial,
+                       progress=progress)
+        kind = "final" if f == out else torch.load(f, map_location="cpu", weights_only=False).get("weights")
+        point = dict(snapshot=f.name, weights=kind,
+                     step=res["train_step"], wall_time_s=res["train_wall_time_s"], checkpoint_sha256=sha,
+                     success=res["overall_success"],
+                     per_task={k: v["success_rate"] for k, v in res["per_task"].items()},
+                     outcomes={k: "".join("1" if e["success"] else "0" for e in v["episodes"])
+                               for k, v in res["per_task"].items()},
+                     read_s=round(time.time() - t0, 1))
+        curve["points"].append(point)
+        curve["points"].sort(key=lambda p: (p["weights"] == "raw", p["step"]))
+        write_result(curve, result, partial)
+        if progress:
+            print(f"    {f.name}: {point['success']:.0%} at update {point['step']} "
+                  f"({point['wall_time_s'] / 60:.0f} min of training; read in {point['read_s'] / 60:.1f} min)",
+                  flush=True)
+    return curve
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m pad_mini.curve", description=__doc__.split("\n")[0])
+    ap.add_argument("checkpoint", type=Path, help="a run trained with --curve (its snapshots lie beside it)")
+    ap.add_argument("--out", type=Path, default=None, help="default: NAME-curve.json beside the checkpoint")
+    ap.add_argument("--episodes", type=int, default=CURVE_EPISODES, help="per task")
+    ap.add_argument("--weights", default="planning", help="planning (default), raw (an EMA run's trained "
+                                                          "weights) or both")
+    ap.add_argument("--workers", type=int, default=None)
+    args = ap.parse_args(argv)
+    stop_workers_on_sigterm()
+    try:
+        if args.workers is not None and args.workers < 1:
+            raise ValueError(f"--workers must be at least 1, got {args.workers}")
+        curve = read_curve(args.checkpoint, args.out, args.episodes, weights=args.weights, workers=args.workers)
+    except (FileNotFoundError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print(f"{len(curve['points'])} points -> {args.out or curve_path(args.checkpoint)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
