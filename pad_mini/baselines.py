@@ -1,154 +1,109 @@
-"""GCBC, the paper's Table 1 baseline: goal-conditioned behaviour cloning with hindsight goals.
-
-An MLP policy a_t = pi(s_t, s_g) regressed onto the recorded action (a Gaussian of fixed std, as
-OGBench's GCBC), with the goals of PaD's own relabeling (Sec. 4.3: the state G latents ahead in the
-same episode) on the same datasets. It plans nothing, which is what it teaches: one forward pass
-per step. OGBench trains it with MLPs (512, 512, 512), Adam 3e-4, batch 1024 for 1M updates; the
-budget here is in the checkpoint and the result file.
+"""The paper's Table 1 baselines, trained on the same datasets and read by the same evaluator:
+GCBC (``pad_mini.gcbc``) and GCIQL (``pad_mini.gciql``).
 
     python -m pad_mini.baselines --dataset data/datasets/cube-single-play-v0.npz --out data/checkpoints/gcbc_play.pt
-    python -m pad_mini.evaluate --checkpoint data/checkpoints/gcbc_play.pt --workers 2 --out data/results/gcbc-play-evalseed0.json
+    python -m pad_mini.baselines --method gcbc --goals ogbench --dataset ... --out ...
+    python -m pad_mini.baselines --method gciql --dataset data/datasets/cube-single-play-v0.npz \\
+        --out data/checkpoints/gciql_play.pt [--steps N] [--seed S] [--alpha A] [--snapshot-every N] [--resume]
+    python -m pad_mini.evaluate --checkpoint data/checkpoints/gciql_play.pt --out data/results/gciql-play-evalseed0.json
+
+A run logs to ``OUT.log.jsonl``, checkpoints ``OUT`` every few minutes and at the end, keeps
+weights-only snapshots in ``OUT.snapshots/step{N:07d}.pt`` with ``--snapshot-every N``, and stops
+cleanly on Ctrl-C or SIGTERM (checkpoint first, then a line saying how to resume). Bad input is
+refused with one line and exit status 2, before anything is written.
 """
 from __future__ import annotations
 
 import argparse
-import json
+import shlex
 import sys
-import time
-from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
-import numpy as np
-import torch
-import torch.nn.functional as F
-
-from . import data as data_mod
-from .checkpoint import save_atomic
-from .config import preset
 from .cores import stop_workers_on_sigterm
-from .model import mlp
-from .normalize import Normalizer
-from .relabel import WindowSampler
+from .gcbc import FORMAT, GCBCConfig, GCBCRun, is_gcbc, load_gcbc_agent, train_gcbc   # noqa: F401 (re-exported)
+from .gciql import FORMAT as GCIQL_FORMAT, GCIQLConfig, GCIQLRun, default_alpha, load_gciql_agent
+from .runner import fit
 
-FORMAT = "pad_mini/gcbc-1"
-
-
-@dataclass
-class GCBCConfig:
-    """The policy and its training; goals are drawn as the ``windows`` preset's relabeling draws them."""
-
-    hidden: tuple = (512, 512, 512)   # OGBench's baselines' MLPs
-    steps: int = 30_000               # gradient updates (OGBench: 1M)
-    batch_size: int = 256             # OGBench: 1024
-    lr: float = 3e-4                  # Adam, as OGBench
-    obs_std_floor: float = 0.05       # as PaD's normalisation
-    windows: str = "cpu-play"         # whose stride, H and goal range draw the hindsight goals
-    log_every: int = 500
-
-    def __post_init__(self):
-        if self.steps < 1 or self.batch_size < 1 or not self.lr > 0:
-            raise ValueError(f"steps, batch_size and lr must be positive, got {self.steps}, {self.batch_size}, {self.lr}")
+FORMATS = {FORMAT: "gcbc", GCIQL_FORMAT: "gciql"}   # checkpoint format -> method
 
 
-class GCBCPolicy(torch.nn.Module):
-    """pi(s_t, s_g) -> a_t: an MLP of the normalised state and the normalised 28-d goal."""
-
-    def __init__(self, cfg: GCBCConfig, obs_dim: int = 28, action_dim: int = 5):
-        super().__init__()
-        self.net = mlp([2 * obs_dim, *cfg.hidden, action_dim])
-
-    def forward(self, s: torch.Tensor, g: torch.Tensor) -> torch.Tensor:  # (B, S), (B, S) -> (B, A)
-        return self.net(torch.cat([s, g], dim=-1))
+def load_baseline_agent(path, method: str):
+    """The evaluator's agent for a baseline checkpoint of ``method`` (``FORMATS[ckpt['format']]``)."""
+    return {"gcbc": load_gcbc_agent, "gciql": load_gciql_agent}[method](path)
 
 
-def train_gcbc(cfg: GCBCConfig, dataset, out, seed: int = 0, progress: bool = True) -> dict:
-    """Behaviour cloning on (s_t, hindsight goal, a_t) from PaD's window sampler; writes ``out``."""
-    from tqdm.auto import tqdm
+def check_out(out: Path, resume: bool) -> None:
+    """``out`` may be written: new unless resuming, and its folder a folder (or creatable as one)."""
+    if out.exists() and not resume:
+        raise FileExistsError(f"{out} exists: pass --resume to continue it, or choose a new --out")
+    if resume and not out.exists():
+        raise FileNotFoundError(f"{out} not found: there is nothing to resume (drop --resume to start it)")
+    if out.is_dir():
+        raise ValueError(f"--out {out} is a folder: give a file name such as {out / 'run.pt'}")
+    parent = out.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise ValueError(f"--out {out} lies inside {parent}, which is a file, not a folder")
+    import os
 
-    out = Path(out)
-    if out.exists():
-        raise FileExistsError(f"{out} exists: choose a new --out")
-    torch.set_num_threads(1)
-    ds = data_mod.load(dataset)
-    norm = Normalizer.fit(ds["observations"], cfg.obs_std_floor)
-    windows = preset(cfg.windows).model
-    sampler = WindowSampler(ds["observations"], ds["actions"], data_mod.episode_bounds(ds), windows)
-    torch.manual_seed(seed)
-    gen = torch.Generator().manual_seed(seed)
-    policy = GCBCPolicy(cfg)
-    opt = torch.optim.Adam(policy.parameters(), lr=cfg.lr)
-    log, t0 = [], time.time()
-    for step in tqdm(range(1, cfg.steps + 1), desc="train GCBC", disable=not progress):
-        w = sampler.sample(cfg.batch_size, gen)
-        s, g, a = norm(w.past[:, -1]), norm(w.goal), w.actions[:, 0, 0]   # (B, S), (B, S), (B, A): a_t
-        loss = F.mse_loss(policy(s, g), a)
-        opt.zero_grad(set_to_none=True)
-        loss.backward()
-        opt.step()
-        if step % cfg.log_every == 0 or step == cfg.steps:
-            log.append({"step": step, "loss": loss.item(), "wall_time_s": round(time.time() - t0, 2)})
-    ck = {"format": FORMAT, "config": asdict(cfg), "policy": policy.state_dict(), "normalizer": norm.state_dict(),
-          "step": cfg.steps, "wall_time_s": time.time() - t0, "seed": seed, "dataset": str(dataset),
-          "dataset_fingerprint": data_mod.fingerprint(ds),
-          "num_parameters": sum(p.numel() for p in policy.parameters())}
-    save_atomic(ck, out)
-    out.with_suffix(".log.jsonl").write_text("".join(json.dumps(r) + "\n" for r in log))
-    return ck
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ValueError(f"--out {out}: cannot create files under {parent} (not writable)")
 
 
-class GCBCAgent:
-    """The evaluator's agent interface (``reset(goals)``, ``act(obs, active)``) for a GCBC policy."""
-
-    def __init__(self, policy: GCBCPolicy, norm: Normalizer):
-        self.policy, self.norm = policy.eval(), norm
-        self.plan_calls, self.plan_time_s, self.last_plan = 0, 0.0, None
-        self.goals = torch.zeros(0, 28)
-
-    def reset(self, goals: np.ndarray) -> None:
-        self.goals = self.norm(torch.as_tensor(np.asarray(goals), dtype=torch.float32))   # (E, S)
-
-    def act(self, obs: np.ndarray, active=None) -> np.ndarray:
-        t0 = time.perf_counter()
-        with torch.no_grad():
-            a = self.policy(self.norm(torch.as_tensor(np.asarray(obs), dtype=torch.float32)), self.goals)
-        self.plan_calls += 1
-        self.plan_time_s += time.perf_counter() - t0
-        a = a.clamp(-1.0, 1.0).numpy()                                                    # (E, A)
-        if active is not None:
-            a[~np.asarray(active, bool)] = 0.0
-        return a
-
-
-def is_gcbc(ckpt: dict) -> bool:
-    return isinstance(ckpt, dict) and ckpt.get("format") == FORMAT
-
-
-def load_gcbc_agent(path) -> GCBCAgent:
-    ck = torch.load(path, map_location="cpu", weights_only=False)
-    if not is_gcbc(ck):
-        raise ValueError(f"{path} is not a GCBC checkpoint (format {FORMAT!r})")
-    cfg = replace(GCBCConfig(), **{k: tuple(v) if isinstance(v, list) else v for k, v in ck["config"].items()})
-    policy = GCBCPolicy(cfg)
-    policy.load_state_dict(ck["policy"])
-    return GCBCAgent(policy, Normalizer.from_state_dict(ck["normalizer"]))
+def config_from_args(args):
+    """The method's config from the command line (its checks raise ValueError)."""
+    over = {k: v for k, v in dict(steps=args.steps, batch_size=args.batch_size, lr=args.lr).items() if v is not None}
+    if args.method == "gcbc":
+        if args.alpha is not None:
+            raise ValueError("--alpha is GCIQL's BC weight: GCBC has none (use --method gciql)")
+        return GCBCRun, GCBCConfig(**over, **({} if args.goals is None else {"goals": args.goals}))
+    if args.goals is not None:
+        raise ValueError("--goals chooses GCBC's goals: GCIQL draws OGBench's (use --method gcbc)")
+    alpha = default_alpha(args.dataset) if args.alpha is None else args.alpha
+    return GCIQLRun, GCIQLConfig(**over, alpha=alpha)
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m pad_mini.baselines", description="Train GCBC (Table 1's baseline).")
+    ap = argparse.ArgumentParser(prog="python -m pad_mini.baselines", description="Train a Table 1 baseline.")
+    ap.add_argument("--method", choices=("gcbc", "gciql"), default="gcbc")
     ap.add_argument("--dataset", required=True, type=Path)
     ap.add_argument("--out", required=True, type=Path)
-    ap.add_argument("--steps", type=int, default=GCBCConfig.steps)
-    ap.add_argument("--batch-size", type=int, default=GCBCConfig.batch_size)
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--steps", type=int, default=None, help="gradient updates (default: GCBC 30,000, GCIQL 1M as OGBench)")
+    ap.add_argument("--batch-size", type=int, default=None, help="default: GCBC 256, GCIQL 1024")
+    ap.add_argument("--lr", type=float, default=None, help="Adam's learning rate (default 3e-4)")
+    ap.add_argument("--seed", type=int, default=0, help="initialisation and batch draws, in [0, 2**63)")
+    ap.add_argument("--alpha", type=float, default=None,
+                    help="GCIQL's BC weight (default OGBench's: 1.0 on play, 0.03 on noisy)")
+    ap.add_argument("--goals", choices=("near", "ogbench"), default=None,
+                    help="GCBC's goals: near (PaD's windows, default) or ogbench (anywhere later in the episode)")
+    ap.add_argument("--snapshot-every", type=int, default=None, help="keep weights every N updates in OUT.snapshots/")
+    ap.add_argument("--resume", action="store_true", help="continue the run stored in --out")
+    ap.add_argument("--threads", type=int, default=1, help="torch CPU threads")
     args = ap.parse_args(argv)
     stop_workers_on_sigterm()
     try:
-        ck = train_gcbc(GCBCConfig(steps=args.steps, batch_size=args.batch_size), args.dataset, args.out, args.seed)
-    except (FileNotFoundError, FileExistsError, ValueError) as e:
-        print(f"error: {e}", file=sys.stderr)
+        run_cls, cfg = config_from_args(args)
+        if not 0 <= args.seed < 2**63:
+            raise ValueError(f"--seed must lie in [0, 2**63), got {args.seed}")
+        if args.snapshot_every is not None and args.snapshot_every < 1:
+            raise ValueError(f"--snapshot-every must be a positive integer, got {args.snapshot_every}")
+        if args.threads < 1:
+            raise ValueError(f"--threads must be at least 1, got {args.threads}")
+        check_out(args.out, args.resume)
+        run = fit(run_cls, cfg, args.dataset, args.out, args.seed, resume=args.resume,
+                  snapshot_every=args.snapshot_every or 0, threads=args.threads)
+    except (FileNotFoundError, FileExistsError, ValueError, TypeError, FloatingPointError) as e:
+        print(f"error: {' '.join(str(e).split())}", file=sys.stderr)   # one line, whatever the message
         return 2
-    print(f"saved {args.out}: {ck['num_parameters']:,} parameters, {ck['step']} updates, "
-          f"{ck['wall_time_s'] / 60:.1f} min")
+    if run.interrupted is not None:
+        again = ["python", "-m", "pad_mini.baselines", *(argv if argv is not None else sys.argv[1:])]
+        again += [] if args.resume else ["--resume"]
+        print(f"stopped at update {run.step} of {cfg.steps}: checkpoint {args.out} written; resume with "
+              f"`{shlex.join(again)}`", file=sys.stderr)
+        return 128 + run.interrupted
+    print(f"saved {args.out}: {run.num_parameters():,} parameters, {run.step} updates, "
+          f"{run.wall / 60:.1f} min of training")
     return 0
 
 

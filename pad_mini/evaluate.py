@@ -8,8 +8,8 @@ if ``info['success']`` at its last step. The episodes of a task run in batches o
 environments planned for in one batched call; each batch reseeds the planner from (seed, task,
 batch), so a batch's outcome is its own and the result does not depend on ``--workers``, the
 processes the batches are split across. Rendering a video episode changes nothing that is counted.
-A GCBC checkpoint (``pad_mini.baselines``) is evaluated the same way, with its policy in place of
-the planner. A read that is killed resumes when the same command runs again: finished batches are
+A baseline's checkpoint (``pad_mini.baselines``: GCBC, GCIQL) is evaluated the same way, with its
+policy in place of the planner. A read that is killed resumes when the same command runs again: finished batches are
 kept in ``OUT.partial.jsonl`` until the result is written.
 """
 from __future__ import annotations
@@ -68,7 +68,7 @@ def run_episodes(agent, env_name: str, task: int, seeds: list[int], video: bool 
     t = 0
     while active.any() and (max_steps is None or t < max_steps):
         actions = agent.act(obs, active)
-        for i in getattr(agent, "replanned", ()):      # a planner (GCBC has none): Alg. 2, line 11's pick
+        for i in getattr(agent, "replanned", ()):      # a planner (the baselines have none): Alg. 2, line 11's pick
             plan = agent.in_force[i]
             lam_trace[i].append([t, round(float(plan.lam[0, plan.chosen[0]]), 4)])
         for i in np.flatnonzero(active):
@@ -138,17 +138,17 @@ def _run_batch(job: dict) -> dict:
     key = json.dumps([str(job["checkpoint"]), job["device"], job["bf16"], job["overrides"]])
     if key not in _AGENT:
         _AGENT.clear()
-        if job["gcbc"]:
-            from .baselines import load_gcbc_agent
+        if job["baseline"]:
+            from .baselines import load_baseline_agent
 
             torch_threads(job["threads"])
-            _AGENT[key] = load_gcbc_agent(job["checkpoint"])
+            _AGENT[key] = load_baseline_agent(job["checkpoint"], job["baseline"])
         else:
             _AGENT[key] = load_batch_agent(job["checkpoint"], job["device"], threads=job["threads"],
                                            bf16=job["bf16"], **job["overrides"])
     agent = _AGENT[key]
     task, start, seed = job["task"], job["start"], job["seed"]
-    if not job["gcbc"]:
+    if not job["baseline"]:
         agent.planner.gen.manual_seed(episode_seed(seed, task, 10**9 + start))   # this batch's own draws
     calls, plan_s, t0 = agent.plan_calls, agent.plan_time_s, time.time()
     seeds = [episode_seed(seed, task, e) for e in range(start, start + job["count"])]
@@ -172,7 +172,7 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
     """
     from tqdm.auto import tqdm
 
-    from .baselines import FORMAT as GCBC_FORMAT
+    from .baselines import FORMATS as BASELINES
     from .checkpoint import READABLE, config_of, default_device, load_raw
 
     if min(episodes, n_envs, workers, threads) < 1:
@@ -181,23 +181,23 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
     bad = [k for k in tasks if k not in TASK_IDS]
     if bad or not tasks:
         raise ValueError(f"unknown task ids {bad or '(none given)'}; cube-single has tasks {list(TASK_IDS)}")
-    ckpt = load_raw(checkpoint, formats=READABLE + (GCBC_FORMAT,))
-    gcbc = ckpt["format"] == GCBC_FORMAT                      # the baseline: a policy, no planner
+    ckpt = load_raw(checkpoint, formats=READABLE + tuple(BASELINES))
+    baseline = BASELINES.get(ckpt["format"])                  # 'gcbc', 'gciql': a policy, no planner
     env_name = env_name or checkpoint_env(ckpt)
     if env_name not in DATASETS:
         raise ValueError(f"unknown env {env_name!r}; choose one of {DATASETS}")
     overrides = {k: v for k, v in overrides.items() if v is not None}
-    if gcbc and (overrides or bf16):
-        raise ValueError(f"{checkpoint} is a GCBC policy: it has no plan settings to override")
+    if baseline and (overrides or bf16):
+        raise ValueError(f"{checkpoint} is a {baseline.upper()} policy: it has no plan settings to override")
     if bf16:
         from .planner import check_bf16
 
         check_bf16(default_device(device))                    # before any worker starts
-    planner = {"gcbc": True} if gcbc else dict(replace(config_of(ckpt).plan, **overrides).__dict__, bf16=bf16)
+    planner = {baseline: True} if baseline else dict(replace(config_of(ckpt).plan, **overrides).__dict__, bf16=bf16)
     commit, t_start = git_commit(), time.time()
     sha = hashlib.sha256(Path(checkpoint).read_bytes()).hexdigest()[:16]
     key = json.dumps(dict(sha=sha, env=env_name, seed=seed, n_envs=n_envs, planner=planner), sort_keys=True)
-    jobs = [dict(checkpoint=str(checkpoint), device=device, gcbc=gcbc, bf16=bf16, overrides=overrides,
+    jobs = [dict(checkpoint=str(checkpoint), device=device, baseline=baseline, bf16=bf16, overrides=overrides,
                  env=env_name, seed=seed, task=task, start=start, count=min(n_envs, episodes - start),
                  video_dir=str(video_dir) if video_dir is not None and start == 0 else None,
                  threads=1 if workers > 1 else threads)
