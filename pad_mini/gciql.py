@@ -18,7 +18,8 @@ temperature 0). ``alpha`` is 1.0 on play and 0.03 on noisy (``impls/hyperparamet
 
 Departures from OGBench, all numeric or of bookkeeping, none of the method:
 - torch in place of JAX/flax; the initialisers are flax's reproduced (variance scaling 1.0, fan_avg,
-  uniform; zero biases; 1e-2 on the actor's mean layer; LayerNorm eps 1e-6; tanh-approximate GELU),
+  uniform; zero biases; 1e-2 on the actor's mean layer; LayerNorm eps 1e-6 with each twin's own scale
+  and bias; tanh-approximate GELU),
   but torch's random numbers differ, so a seed gives another initialisation than OGBench's.
 - the actor is called through the critic with the critic's weights detached (``functional_call``)
   where OGBench stops the gradient by calling the critic without ``grad_params``: the same gradient.
@@ -97,6 +98,19 @@ class Dense(nn.Module):
         return torch.baddbmm(self.bias, x, self.weight) if self.weight.ndim == 3 else torch.addmm(self.bias, x, self.weight)
 
 
+class LayerNorm(nn.Module):
+    """flax ``nn.LayerNorm`` (eps 1e-6, learned scale and bias); with ``ensemble = E`` each of the E
+    members has its own scale and bias, as under flax's ``nn.vmap``: (E, B, H) -> (E, B, H)."""
+
+    def __init__(self, d: int, ensemble: int = 0):
+        super().__init__()
+        shape = (ensemble, 1, d) if ensemble else (d,)
+        self.weight, self.bias = nn.Parameter(torch.ones(shape)), nn.Parameter(torch.zeros(shape))
+
+    def forward(self, x):
+        return F.layer_norm(x, x.shape[-1:], eps=1e-6) * self.weight + self.bias
+
+
 class MLP(nn.Module):
     """networks.py ``MLP``: Dense, then GELU (and LayerNorm) after every layer but the last,
     or after the last too with ``activate_final``."""
@@ -109,7 +123,7 @@ class MLP(nn.Module):
             if i + 2 < len(sizes) or activate_final:
                 layers.append(nn.GELU(approximate="tanh"))          # flax nn.gelu: approximate=True
                 if layer_norm:
-                    layers.append(nn.LayerNorm(b, eps=1e-6))        # flax LayerNorm's epsilon
+                    layers.append(LayerNorm(b, ensemble))
         self.net = nn.Sequential(*layers)
 
     def forward(self, x):
