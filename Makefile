@@ -43,11 +43,13 @@ figures: $(STAMP)
 
 # One shipped model from scratch: dataset (if missing), the recipe preset, g, the protocol, the curve.
 # Resumable: run it again after an interruption. Two side by side: add THREADS=1 to each.
+# PRESET=lecture-play trains the lecture preset instead; CURVE=N reads success every N updates.
 DATASET ?= play
 SEED    ?= 0
 EVAL_SEED ?= 0
 reproduce: $(STAMP)
-	$(PY) -m pad_mini.reproduce --dataset $(DATASET) --seed $(SEED) --eval-seed $(EVAL_SEED) $(if $(THREADS),--threads $(THREADS) --workers $(THREADS),)
+	$(PY) -m pad_mini.reproduce --dataset $(DATASET) --seed $(SEED) --eval-seed $(EVAL_SEED) \
+	  $(if $(THREADS),--threads $(THREADS) --workers $(THREADS),) $(if $(PRESET),--preset $(PRESET),) $(if $(CURVE),--curve $(CURVE),)
 
 # The paper's evaluation-only ablations on a shipped model (5 tasks x 20 episodes on eval seed 0
 # each): the replanning interval N (Fig. 6) and top-K. N = 1, K = 5 is the shipped read itself.

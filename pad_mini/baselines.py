@@ -78,6 +78,8 @@ def main(argv=None) -> int:
     ap.add_argument("--goals", choices=("near", "ogbench"), default=None,
                     help="GCBC's goals: near (PaD's windows, default) or ogbench (anywhere later in the episode)")
     ap.add_argument("--snapshot-every", type=int, default=None, help="keep weights every N updates in OUT.snapshots/")
+    ap.add_argument("--minutes", type=float, default=None,
+                    help="stop after this much training time (with a last snapshot): equal wall time with another run")
     ap.add_argument("--resume", action="store_true", help="continue the run stored in --out")
     ap.add_argument("--threads", type=int, default=1, help="torch CPU threads")
     args = ap.parse_args(argv)
@@ -88,11 +90,14 @@ def main(argv=None) -> int:
             raise ValueError(f"--seed must lie in [0, 2**63), got {args.seed}")
         if args.snapshot_every is not None and args.snapshot_every < 1:
             raise ValueError(f"--snapshot-every must be a positive integer, got {args.snapshot_every}")
+        if args.minutes is not None and not args.minutes > 0:
+            raise ValueError(f"--minutes must be positive, got {args.minutes}")
         if args.threads < 1:
             raise ValueError(f"--threads must be at least 1, got {args.threads}")
         check_out(args.out, args.resume)
         run = fit(run_cls, cfg, args.dataset, args.out, args.seed, resume=args.resume,
-                  snapshot_every=args.snapshot_every or 0, threads=args.threads)
+                  snapshot_every=args.snapshot_every or 0, threads=args.threads,
+                  minutes=args.minutes)
     except (FileNotFoundError, FileExistsError, ValueError, TypeError, FloatingPointError) as e:
         print(f"error: {' '.join(str(e).split())}", file=sys.stderr)   # one line, whatever the message
         return 2

@@ -21,6 +21,8 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 from .cores import free_cores, stop_workers_on_sigterm
 from .layout import TASK_IDS
 
@@ -92,11 +94,14 @@ def read_curve(out, result=None, episodes: int = CURVE_EPISODES, tasks=TASK_IDS,
         if sha in done:
             continue
         if f == out:
-            from .baselines import FORMAT as GCBC_FORMAT
+            from .baselines import FORMATS as BASELINES
             from .checkpoint import READABLE, config_of
 
-            ck = load_raw(out, formats=READABLE + (GCBC_FORMAT,))
-            if ck["format"] != GCBC_FORMAT:
+            ck = load_raw(out, formats=READABLE + tuple(BASELINES))
+            if ck["format"] in BASELINES:
+                if ck["step"] < ck["config"]["steps"]:
+                    continue                                   # stopped early: its snapshots are the curve
+            else:
                 tc = config_of(ck).train
                 if ck["step"] < tc.steps or ck.get("idm_step", 0) < tc.idm_final_steps:
                     continue                                   # unfinished: only its snapshots count
@@ -120,6 +125,22 @@ def read_curve(out, result=None, episodes: int = CURVE_EPISODES, tasks=TASK_IDS,
                   f"({point['wall_time_s'] / 60:.0f} min of training; read in {point['read_s'] / 60:.1f} min)",
                   flush=True)
     return curve
+
+
+def acting(curve: dict, raw: bool = False) -> list[dict]:
+    """The points of the weights that act (planning weights, the finished run, a baseline's snapshots),
+    or with ``raw`` those of an EMA run's un-averaged weights, in update order."""
+    return sorted((p for p in curve["points"] if p["snapshot"].endswith("-raw.pt") == raw), key=lambda p: p["step"])
+
+
+def curves(paths) -> dict:
+    """Several training seeds' curves of one method as arrays over their common snapshots:
+    ``step`` (K,), ``minutes`` (S, K) and ``success`` (S, K) for S seeds (K: the points all seeds have)."""
+    runs = [acting(json.loads(Path(p).read_text())) for p in paths]
+    common = sorted(set.intersection(*[{p["step"] for p in r} for r in runs])) if runs else []
+    pick = [[next(p for p in r if p["step"] == s) for s in common] for r in runs]
+    return dict(step=np.array(common), minutes=np.array([[p["wall_time_s"] / 60 for p in r] for r in pick]),
+                success=np.array([[p["success"] for p in r] for r in pick]), seeds=len(runs))
 
 
 def main(argv=None) -> int:

@@ -6,6 +6,7 @@ redraws the README's PNGs from the shipped results, logs and checkpoints (file l
 are arguments, relative to the current directory):
 
     success_per_task.png     the shipped files' reads (``results.shipped_read``) against the paper (Tables 1, 2)
+    success_against_time.png curve-set success against training time, PaD and the baselines (``LEARNING``)
     training_curves.png      checkpoints/pad_cpu_cube-single-{play,noisy}.log.jsonl
     episode_lengths.png      the same results (paper Fig. 5)
     rollout_strip.png        one closed-loop episode of the play checkpoint, rendered (about a minute)
@@ -585,7 +586,47 @@ def fig_rollout(data: Path, task: int | None = None, seed: int = 0):
     return {"rollout_strip.png": strip, "lambda_over_episode.png": lam}, f"task {task}, {outcome}"
 
 
-FIGURES = {"success_per_task.png": fig_success, "training_curves.png": fig_training_curves,
+# Success against training time (README, notebook 06): method -> the stem of its curve files,
+# data/results/STEM-seedN-curveset.json, all on the same 400-episode play split and machine.
+LEARNING = {"PaD (lecture-play)": "lecture-play", "GCIQL": "gciql-400ep-play", "GCBC": "gcbc-400ep-play"}
+
+
+def plot_success_against_time(curves: dict, axes=None):
+    """Curve-set success against training minutes (left) and updates (right): one line per method,
+    the mean over its training seeds, a band of one std where there are several. ``curves``: method ->
+    ``pad_mini.curve.curves`` output."""
+    if axes is None:
+        _, axes = plt.subplots(1, 2, figsize=(12, 4), sharey=True)
+    for i, (name, c) in enumerate(curves.items()):
+        color, mean = f"C{i}", 100 * c["success"].mean(0)          # (K,)
+        label = f"{name} ({c['seeds']} seed{'s' if c['seeds'] > 1 else ''})"
+        for ax, x in ((axes[0], c["minutes"].mean(0)), (axes[1], c["step"])):
+            ax.plot(x, mean, "o-", color=color, label=label, ms=4)
+            if c["seeds"] > 1:
+                sd = 100 * c["success"].std(0)
+                ax.fill_between(x, mean - sd, mean + sd, color=color, alpha=0.2, lw=0)
+    axes[0].set(xlabel="training wall time (min, two cores)", ylabel="success on the curve set (%)", ylim=(0, 100))
+    axes[1].set(xlabel="gradient updates", xscale="log")
+    axes[0].legend(loc="upper left")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    return axes
+
+
+def fig_success_against_time(data: Path):
+    from .curve import curves
+
+    found = {name: sorted((data / "results").glob(f"{stem}-seed*-curveset.json")) for name, stem in LEARNING.items()}
+    found = {name: curves(paths) for name, paths in found.items() if paths}
+    if not found:
+        return None, f"no {data}/results/*-curveset.json"
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4), sharey=True)
+    plot_success_against_time(found, axes)
+    fig.tight_layout()
+    return fig, ", ".join(found)
+
+
+FIGURES = {"success_per_task.png": fig_success, "success_against_time.png": fig_success_against_time, "training_curves.png": fig_training_curves,
            "episode_lengths.png": fig_lengths, "rollout_strip.png": fig_rollout}  # the last also draws
 # lambda_over_episode.png, from the same episode
 

@@ -120,8 +120,9 @@ class BaselineRun:
             f.write(json.dumps(row) + "\n")
 
     # -- the loop ------------------------------------------------------------------------
-    def run(self, stop_at: int | None = None, progress: bool = True, callback=None) -> None:
-        """Train to ``cfg.steps`` (or ``stop_at``); checkpoint as we go and at the end."""
+    def run(self, stop_at: int | None = None, progress: bool = True, callback=None, minutes: float | None = None) -> None:
+        """Train to ``cfg.steps`` (or ``stop_at``, or until ``minutes`` of training time, with a last
+        snapshot there: a baseline given the same wall time as another run); checkpoint as we go and at the end."""
         from tqdm.auto import tqdm
 
         cfg = self.cfg
@@ -140,7 +141,8 @@ class BaselineRun:
 
         try:
             bar = tqdm(total=end, initial=self.step, desc=f"train {self.NAME}", disable=not progress)
-            while self.step < end and not caught:
+            out_of_time = lambda: minutes is not None and self.wall + time.time() - t0 >= 60 * minutes  # noqa: E731
+            while self.step < end and not caught and not out_of_time():
                 stats = self.update()
                 self.step += 1
                 bar.update(1)
@@ -161,6 +163,8 @@ class BaselineRun:
                     last_ckpt = t0 = time.time()
             bar.close()
             tick()
+            if self.snapshot_every and self.step < end and not caught and self.step % self.snapshot_every:
+                self.snapshot()                                  # the point at the time budget
             self.save()
         finally:
             for s, h in handlers.items():
@@ -174,7 +178,8 @@ def _plain(v):
 
 
 def fit(run_cls, cfg, dataset, out, seed: int = 0, resume: bool = False, snapshot_every: int = 0,
-        stop_at: int | None = None, progress: bool = True, threads: int | None = 1, callback=None):
+        stop_at: int | None = None, progress: bool = True, threads: int | None = 1, callback=None,
+        minutes: float | None = None):
     """Build a ``run_cls`` run, resume it from ``out`` if asked, train it; return the run.
     ``threads``: torch's intra-op threads (None: torch's default)."""
     import torch
@@ -188,5 +193,7 @@ def fit(run_cls, cfg, dataset, out, seed: int = 0, resume: bool = False, snapsho
     run = run_cls(cfg, dataset, out, seed, snapshot_every)
     if resume:
         run.load(out)
-    run.run(stop_at=stop_at, progress=progress, callback=callback)
+    if minutes is not None and not minutes > 0:
+        raise ValueError(f"minutes must be positive, got {minutes}")
+    run.run(stop_at=stop_at, progress=progress, callback=callback, minutes=minutes)
     return run

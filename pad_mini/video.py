@@ -47,3 +47,10 @@ def show(frames_or_path, fps: int = FPS, width: int = 480) -> None:
     mediapy = _mediapy()
     frames = read_mp4(frames_or_path) if isinstance(frames_or_path, (str, Path)) else frames_or_path
     mediapy.show_video(frames, fps=fps, width=width)
+
+
+def show_row(videos: dict, fps: int = FPS, width: int = 360) -> None:
+    """Several videos side by side in a notebook, each under its title (title -> frames or mp4 path)."""
+    mediapy = _mediapy()
+    mediapy.show_videos({k: read_mp4(v) if isinstance(v, (str, Path)) else v for k, v in videos.items()},
+                        fps=fps, width=width)

@@ -283,7 +283,24 @@ def test_gcbc_ogbench_goals_cli_snapshots(index_dataset, tmp_path):
     assert torch.load(snapshot_dir(out) / "step0000003.pt", weights_only=False)["step"] == 3
 
 
+def test_a_time_budget_stops_the_run_with_a_snapshot_at_the_budget(index_dataset, tmp_path, monkeypatch):
+    """--minutes: the run stops once its training time reaches the budget (here, a clock that moves
+    a minute per update) and keeps a last snapshot there, between the regular ones."""
+    import pad_mini.runner as runner
+
+    clock = iter(range(0, 10**6, 60))
+    monkeypatch.setattr(runner.time, "time", lambda: float(next(clock)))
+    out = tmp_path / "gcbc.pt"
+    assert baselines_main(["--dataset", str(index_dataset), "--out", str(out), "--steps", "100",
+                           "--batch-size", "8", "--snapshot-every", "4", "--minutes", "5"]) == 0
+    step = torch.load(out, weights_only=False)["step"]
+    assert 0 < step < 100
+    names = sorted(p.name for p in snapshot_dir(out).glob("*.pt"))
+    assert names[-1] == f"step{step:07d}.pt" and all(int(n[4:11]) % 4 == 0 for n in names[:-1])
+
+
 @pytest.mark.parametrize("flags, says", [
+    (["--minutes", "0"], "--minutes must be positive"),
     (["--steps", "0"], "must be positive"),
     (["--batch-size", "-2"], "must be positive"),
     (["--lr", "0"], "lr must be positive"),
