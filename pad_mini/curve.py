@@ -60,9 +60,10 @@ def _sha(path: Path) -> str:
 
 
 def read_curve(out, result=None, episodes: int = CURVE_EPISODES, tasks=TASK_IDS, weights: str = "planning",
-               workers: int | None = None, progress: bool = True, final: bool = True) -> dict:
-    """Read every snapshot of the run ``out`` (and, with ``final``, the finished checkpoint) on the
-    curve set; write and return the curve (``result``, default ``NAME-curve.json``)."""
+               workers: int | None = None, progress: bool = True, final: bool = True, steps=None) -> dict:
+    """Read every snapshot of the run ``out`` (only those of the updates in ``steps`` if given; with
+    ``final``, the finished checkpoint too) on the curve set; write and return the curve (``result``,
+    default ``NAME-curve.json``)."""
     import torch
 
     from .checkpoint import load_raw
@@ -75,6 +76,8 @@ def read_curve(out, result=None, episodes: int = CURVE_EPISODES, tasks=TASK_IDS,
     if weights not in ("planning", "raw", "both"):
         raise ValueError(f"weights must be planning, raw or both, got {weights!r}")
     files = snapshots(out, weights)
+    if steps is not None:
+        files = [f for f in files if int(f.stem[4:11]) in set(steps)]
     if final and out.exists():
         files.append(out)
     if not files:
@@ -151,12 +154,15 @@ def main(argv=None) -> int:
     ap.add_argument("--weights", default="planning", help="planning (default), raw (an EMA run's trained "
                                                           "weights) or both")
     ap.add_argument("--workers", type=int, default=None)
+    ap.add_argument("--steps", type=int, nargs="+", default=None,
+                    help="read only the snapshots of these updates (and not the finished run)")
     args = ap.parse_args(argv)
     stop_workers_on_sigterm()
     try:
         if args.workers is not None and args.workers < 1:
             raise ValueError(f"--workers must be at least 1, got {args.workers}")
-        curve = read_curve(args.checkpoint, args.out, args.episodes, weights=args.weights, workers=args.workers)
+        curve = read_curve(args.checkpoint, args.out, args.episodes, weights=args.weights, workers=args.workers,
+                           final=args.steps is None, steps=args.steps)
     except (FileNotFoundError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
