@@ -90,6 +90,9 @@ def main(argv=None) -> int:
             raise ValueError(f"--snapshot-every must be a positive integer, got {args.snapshot_every}")
         if args.threads < 1:
             raise ValueError(f"--threads must be at least 1, got {args.threads}")
+        from .checks import warn_threads
+
+        warn_threads(args.threads)
         check_out(args.out, args.resume)
         run = fit(run_cls, cfg, args.dataset, args.out, args.seed, resume=args.resume,
                   snapshot_every=args.snapshot_every or 0, threads=args.threads)

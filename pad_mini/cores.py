@@ -9,6 +9,11 @@ import sys
 import psutil
 
 
+def usable_cores() -> int:
+    """The cores this process may run on (its CPU affinity; all of them where that is unknown)."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
 def free_cores(at_most: int = 2, interval: float = 0.5) -> int:
     """Cores this process may use minus those busy now, rounded, in [1, at_most]: 2 on an idle
     2-core machine, 1 when another job holds a core. Busy is each usable core's use over the next

@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .checks import check_out_file, check_seed
 from .cores import stop_workers_on_sigterm
 from .seeding import derive_seed
 
@@ -204,8 +205,16 @@ def generate_command(path, dataset: str | None = None) -> str:
             f"--out {p.with_name(name + '.npz')} --workers 2")
 
 
+def check_arrays_finite(arrays: dict, where) -> None:
+    """Refuse NaN or inf in a dataset's observations or actions, naming the (row, dim) entries."""
+    from .gcdataset import check_finite
+
+    for key in ("observations", "actions"):
+        check_finite(f"{where}: {key}", arrays[key])
+
+
 def validate_file(path) -> None:
-    """Check keys, trailing shapes and dtypes; raise ``ValueError`` naming what is wrong."""
+    """Check keys, trailing shapes, row counts and finite values; raise ``ValueError`` naming what is wrong."""
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(
@@ -232,6 +241,7 @@ def validate_file(path) -> None:
         for key in ("actions", "terminals"):
             if len(f[key]) != n:
                 raise ValueError(f"{path}: key {key!r} has {len(f[key])} rows, 'observations' has {n}")
+        check_arrays_finite(f, path)
 
 
 def load(path, compact: bool = True) -> dict:
@@ -302,20 +312,31 @@ def main(argv=None) -> int:
         return 0
 
     out, val = args.out, val_path(args.out)
-    for p in (out, val):
-        if p.exists() and not args.force:
-            print(f"error: {p} exists; pass --force to overwrite it", file=sys.stderr)
-            return 2
+    try:
+        for p in (out, val):
+            check_out_file(p)
+            if p.exists() and not args.force:
+                raise ValueError(f"{p} exists; pass --force to overwrite it")
+        for flag, value, low in (("--episodes", args.episodes, 1), ("--workers", args.workers, 1), ("--rows", args.rows, 2)):
+            if value < low:
+                raise ValueError(f"{flag} must be at least {low}, got {value}")
+        check_seed(args.seed)
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     kind = KINDS[args.dataset]
-    for flag, value, low in (("--episodes", args.episodes, 1), ("--workers", args.workers, 1), ("--rows", args.rows, 2)):
-        if value < low:
-            print(f"error: {flag} must be at least {low}, got {value}", file=sys.stderr)
-            return 2
     t0 = time.time()
     n_val = args.episodes // 10
     valid, st_val = (generate(kind, n_val, args.seed, args.episodes, args.workers, args.rows)
                      if n_val else (None, None))
     train, st = generate(kind, args.episodes, args.seed, 0, args.workers, args.rows)
+    try:
+        for arrays, p in ((train, out), (valid, val)):
+            if arrays is not None:
+                check_arrays_finite(arrays, f"the generated {p.name}")   # a simulation that blew up
+    except ValueError as e:
+        print(f"error: {e}; nothing was written", file=sys.stderr)
+        return 2
     save_npz(out, train, args.force)
     if valid is not None:
         save_npz(val, valid, args.force)

@@ -488,6 +488,10 @@ def main(argv=None) -> int:
             cfg = replace(cfg, model=replace(cfg.model, use_projector=False))
         if args.threads is not None and args.threads < 1:
             raise ValueError(f"--threads must be at least 1, got {args.threads}")
+        from .checks import check_out_file, warn_threads
+
+        warn_threads(args.threads)
+        check_out_file(args.out)
         if args.resume and args.overwrite:
             raise ValueError("--resume continues the run in --out and --overwrite replaces it: choose one")
         if not 0 <= args.seed < 2**63:
