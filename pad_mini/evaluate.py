@@ -10,7 +10,9 @@ batch), so a batch's outcome is its own and the result does not depend on ``--wo
 processes the batches are split across. Rendering a video episode changes nothing that is counted.
 A baseline's checkpoint (``pad_mini.baselines``: GCBC, GCIQL) is evaluated the same way, with its
 policy in place of the planner. A read that is killed resumes when the same command runs again: finished batches are
-kept in ``OUT.partial.jsonl`` until the result is written.
+kept in ``OUT.partial.jsonl`` until the result is written (they count only for the same checkpoint,
+episodes, tasks, seed and plan setting). An existing ``--out`` is replaced only with ``--overwrite``,
+and stays as it was until the new result is complete.
 """
 from __future__ import annotations
 
@@ -26,7 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .cores import free_cores, stop_workers_on_sigterm
+from .checks import check_out_dir, check_out_file, check_seed, warn_threads
+from .cores import free_cores, stop_workers_on_sigterm, usable_cores
 from .layout import CONTACT, CUBE_XYZ, DATASETS, EFFECTOR_XYZ, TASK_IDS, TASK_NAMES
 from .seeding import derive_seed
 
@@ -102,6 +105,39 @@ def run_episodes(agent, env_name: str, task: int, seeds: list[int], video: bool 
     return recs, frames
 
 
+WEIGHT_KEYS = ("model", "idm", "normalizer", "policy", "nets")   # what plans or acts: PaD, GCBC, GCIQL
+
+
+def weights_sha256(ckpt: dict) -> str:
+    """16 hex digits of a SHA-256 over the weights a checkpoint plans or acts with, not its config,
+    step or optimizer state: a shipped file and the run it was written from share it."""
+    import torch
+
+    h = hashlib.sha256()
+
+    def feed(name: str, v) -> None:
+        if isinstance(v, dict):
+            for k in sorted(v):
+                feed(f"{name}.{k}", v[k])
+            return
+        h.update(name.encode())
+        if isinstance(v, torch.Tensor):
+            v = v.detach().cpu().contiguous()
+            h.update(f"{v.dtype}{tuple(v.shape)}".encode() + v.reshape(-1).view(torch.uint8).numpy().tobytes())
+        else:
+            h.update(json.dumps(v).encode())
+
+    for key in WEIGHT_KEYS:
+        if key in ckpt:
+            feed(key, ckpt[key])
+    return h.hexdigest()[:16]
+
+
+def file_sha256(path) -> str:
+    """16 hex digits of a SHA-256 over a file's bytes (what a result's ``checkpoint_sha256`` holds)."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
+
+
 def git_commit() -> str:
     """The commit of the code that ran (``unknown`` outside a git checkout)."""
     try:
@@ -169,6 +205,8 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
     settings (num_candidates, top_k, refine_steps, replan_every). ``partial``: a JSON-lines file
     that records each finished batch; a call with the same checkpoint and settings skips the batches
     it holds (an interrupted protocol resumes with the same outcome, since each batch reseeds itself).
+    ``workers`` is capped to the cores this process may use and to the batches left; the result
+    records the number that ran.
     """
     from tqdm.auto import tqdm
 
@@ -178,9 +216,14 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
     if min(episodes, n_envs, workers, threads) < 1:
         raise ValueError(f"episodes ({episodes}), envs ({n_envs}), workers ({workers}) and threads ({threads}) "
                          "must each be at least 1")
+    tasks = list(tasks)
     bad = [k for k in tasks if k not in TASK_IDS]
     if bad or not tasks:
         raise ValueError(f"unknown task ids {bad or '(none given)'}; cube-single has tasks {list(TASK_IDS)}")
+    twice = sorted({k for k in tasks if tasks.count(k) > 1})
+    if twice:
+        raise ValueError(f"tasks {twice} are given more than once: list each task once")
+    seed = check_seed(seed)
     ckpt = load_raw(checkpoint, formats=READABLE + tuple(BASELINES))
     baseline = BASELINES.get(ckpt["format"])                  # 'gcbc', 'gciql': a policy, no planner
     env_name = env_name or checkpoint_env(ckpt)
@@ -193,19 +236,29 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
         from .planner import check_bf16
 
         check_bf16(default_device(device))                    # before any worker starts
-    planner = {baseline: True} if baseline else dict(replace(config_of(ckpt).plan, **overrides).__dict__, bf16=bf16)
+    if baseline:
+        planner = {baseline: True}
+    else:
+        from .planner import check_plan_fits
+
+        cfg = config_of(ckpt)
+        plan = replace(cfg.plan, **overrides)
+        check_plan_fits(plan, cfg.model.horizon)              # before any worker starts
+        planner = dict(plan.__dict__, bf16=bf16)
     commit, t_start = git_commit(), time.time()
-    sha = hashlib.sha256(Path(checkpoint).read_bytes()).hexdigest()[:16]
-    key = json.dumps(dict(sha=sha, env=env_name, seed=seed, n_envs=n_envs, planner=planner), sort_keys=True)
+    sha = file_sha256(checkpoint)
+    key = json.dumps(dict(sha=sha, env=env_name, seed=seed, n_envs=n_envs, planner=planner, episodes=episodes,
+                          tasks=tasks), sort_keys=True)
     jobs = [dict(checkpoint=str(checkpoint), device=device, baseline=baseline, bf16=bf16, overrides=overrides,
                  env=env_name, seed=seed, task=task, start=start, count=min(n_envs, episodes - start),
-                 video_dir=str(video_dir) if video_dir is not None and start == 0 else None,
-                 threads=1 if workers > 1 else threads)
+                 video_dir=str(video_dir) if video_dir is not None and start == 0 else None)
             for task in tasks for start in range(0, episodes, n_envs)]
-    wanted = {(j["task"], j["start"]) for j in jobs}
-    done = [r for r in _read_partial(partial, key) if (r["task"], r["start"]) in wanted]   # finished before
+    done = list({(r["task"], r["start"]): r for r in _read_partial(partial, key)}.values())   # finished before
     resumed = len(done)
     jobs = [j for j in jobs if (j["task"], j["start"]) not in {(r["task"], r["start"]) for r in done}]
+    workers = max(1, min(workers, usable_cores(), len(jobs)))  # the processes that run
+    for j in jobs:
+        j["threads"] = 1 if workers > 1 else threads
     bar = tqdm(total=episodes * len(tasks), initial=sum(len(r["episodes"]) for r in done),
                desc=f"evaluate {Path(checkpoint).stem}", disable=not progress)
 
@@ -219,11 +272,11 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
             with open(path, "a") as f:
                 f.write(("\n" if cut else "") + json.dumps(dict(key=key, batch=res)) + "\n")
 
-    if workers == 1 or len(jobs) <= 1:
+    if workers == 1:
         for job in jobs:
             record(_run_batch(job))
     else:
-        with mp.get_context("spawn").Pool(min(workers, len(jobs))) as pool:
+        with mp.get_context("spawn").Pool(workers) as pool:
             for res in pool.imap_unordered(_run_batch, jobs):
                 record(res)
     bar.close()
@@ -253,7 +306,7 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
         train_step=ckpt.get("step"), train_wall_time_s=ckpt.get("wall_time_s"), config=ckpt["config"],
         dataset_fingerprint=ckpt.get("dataset_fingerprint"),   # the split it trained on (None: not stored)
         git_commit=commit, torch_threads=1 if workers > 1 else threads, videos=videos,
-        checkpoint_sha256=sha, resumed_batches=resumed)
+        checkpoint_sha256=sha, weights_sha256=weights_sha256(ckpt), resumed_batches=resumed)
 
 
 def write_result(res: dict, out: Path, partial=None) -> None:
@@ -268,8 +321,8 @@ def write_result(res: dict, out: Path, partial=None) -> None:
 
 
 def _read_partial(path, key: str) -> list[dict]:
-    """The batches a ``partial`` file holds for these settings (none if it is absent); a last
-    line cut short by a kill is read again."""
+    """The batches a ``partial`` file holds for these settings (none if it is absent; a line that
+    says so when it holds only other settings' batches); a last line cut short by a kill is read again."""
     if path is None or not Path(path).exists():
         return []
     rows = []
@@ -278,7 +331,11 @@ def _read_partial(path, key: str) -> list[dict]:
             rows.append(json.loads(line))
         except json.JSONDecodeError:
             continue
-    return [r["batch"] for r in rows if r.get("key") == key]
+    mine = [r["batch"] for r in rows if r.get("key") == key]
+    if rows and not mine:
+        print(f"note: {path} holds batches of another checkpoint or setting (episodes, tasks, seed, plan): "
+              "starting over", file=sys.stderr)
+    return mine
 
 
 def main(argv=None) -> int:
@@ -299,16 +356,27 @@ def main(argv=None) -> int:
     ap.add_argument("--replan-every", type=int, default=None, help="N (default: the checkpoint's)")
     ap.add_argument("--bf16", action="store_true", help="plan under bfloat16 autocast (faster, other rounding)")
     ap.add_argument("--threads", type=int, default=1, help="torch threads with --workers 1")
+    ap.add_argument("--overwrite", action="store_true",
+                    help="replace an existing --out (kept as it was until the new result is complete)")
     args = ap.parse_args(argv)
     stop_workers_on_sigterm()
     command = "python -m pad_mini.evaluate " + " ".join(argv if argv is not None else sys.argv[1:])
     partial = args.out.with_name(args.out.name + ".partial.jsonl")   # a killed read resumes from it
     try:
+        check_out_file(args.out)
+        if args.video_dir is not None:
+            check_out_dir(args.video_dir, "--video-dir")
+        if args.out.exists() and not args.overwrite:
+            raise FileExistsError(f"{args.out} exists: pass --overwrite to replace it, or choose another --out")
+        warn_threads(args.threads)
+        if args.workers is not None and args.workers > usable_cores():
+            print(f"note: --workers {args.workers} is more than the {usable_cores()} cores this process may use: "
+                  f"{usable_cores()} will run (the result records it)", file=sys.stderr)
         res = evaluate(args.checkpoint, args.episodes, args.tasks, args.seed, args.video_dir, args.env,
                        args.envs, free_cores() if args.workers is None else args.workers, num_candidates=args.num_candidates,
                        bf16=args.bf16, threads=args.threads, partial=partial, top_k=args.top_k,
                        refine_steps=args.refine_steps, replan_every=args.replan_every)
-    except (FileNotFoundError, ValueError, TypeError) as e:
+    except (FileNotFoundError, FileExistsError, ValueError, TypeError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     res["command"] = command

@@ -57,11 +57,15 @@ def test_generate_refuses_empty_datasets(flag, value, tmp_path, capsys):
     (["--num-candidates", "8", "--top-k", "20"], "top_k=20 is larger than num_candidates=8"),
     (["--refine-steps", "0"], "refine_steps must be a positive integer"),
     (["--tasks", "7"], "unknown task ids [7]"),
+    (["--tasks", "1", "1"], "tasks [1] are given more than once"),
+    (["--seed", "-1"], "--seed must be an integer in [0, 2**63), got -1"),
+    (["--seed", str(2**64)], "--seed must be an integer in [0, 2**63)"),
+    (["--replan-every", "9"], "replan_every=9 is more than the plan's H=8 latents"),
 ])
 def test_evaluate_refuses_bad_settings_and_keeps_the_old_result(flags, says, tiny_checkpoint, tmp_path, capsys):
     out = tmp_path / "result.json"
     out.write_text('{"overall_success": 0.5}')
-    assert evaluate_main(["--checkpoint", str(tiny_checkpoint[0]), "--out", str(out)] + flags) == 2
+    assert evaluate_main(["--checkpoint", str(tiny_checkpoint[0]), "--out", str(out), "--overwrite"] + flags) == 2
     assert says in one_error_line(capsys)
     assert out.read_text() == '{"overall_success": 0.5}'
 
@@ -72,7 +76,7 @@ def test_bf16_on_a_cpu_without_it_is_refused_before_any_work(tiny_checkpoint, tm
     monkeypatch.setattr(pad_mini.planner, "cpu_has_bf16", lambda: False)
     out = tmp_path / "result.json"
     out.write_text('{"overall_success": 0.5}')
-    assert evaluate_main(["--checkpoint", str(tiny_checkpoint[0]), "--out", str(out), "--bf16"]) == 2
+    assert evaluate_main(["--checkpoint", str(tiny_checkpoint[0]), "--out", str(out), "--bf16", "--overwrite"]) == 2
     assert "no native bfloat16 matmuls" in one_error_line(capsys)
     assert out.read_text() == '{"overall_success": 0.5}'
     with pytest.raises(ValueError, match="plan without --bf16"):
