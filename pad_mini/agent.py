@@ -17,6 +17,8 @@ import numpy as np
 import torch
 
 from .checkpoint import load_models
+from .checks import check_seed
+from .gcdataset import check_finite
 from .planner import Plan, Planner
 
 
@@ -36,6 +38,7 @@ class BatchAgent:
         goals = np.asarray(goals, dtype=np.float32)
         if goals.ndim != 2 or goals.shape[1] != self.obs_dim:
             raise ValueError(f"goals must have shape (E, {self.obs_dim}), got {goals.shape}")
+        check_finite("goals", goals)                   # a NaN goal would plan NaN latents
         self.goals = torch.as_tensor(goals)
         E = len(self.goals)
         self.hist = [deque(maxlen=self.history_len) for _ in range(E)]
@@ -57,6 +60,7 @@ class BatchAgent:
             raise ValueError(f"obs must have shape ({E}, {self.obs_dim}) for the {E} goals given to reset, "
                              f"got {obs.shape}")
         active = np.ones(E, bool) if active is None else np.asarray(active, bool)
+        check_finite("obs", np.where(active[:, None], obs, 0.0))   # the running envs' states
         for i in np.flatnonzero(active):
             self.hist[i].append(obs[i])
         need = [int(i) for i in np.flatnonzero(active) if not self.queue[i]]
@@ -104,6 +108,7 @@ class Agent:
         goal = np.asarray(goal, dtype=np.float32)
         if goal.shape != (self._agent.obs_dim,):
             raise ValueError(f"goal must have shape ({self._agent.obs_dim},), got {goal.shape}")
+        check_finite("goal", goal)
         self._agent.reset(goal[None])
 
     def act(self, obs: np.ndarray) -> np.ndarray:
@@ -113,6 +118,7 @@ class Agent:
         obs = np.asarray(obs, dtype=np.float32)
         if obs.shape != (self._agent.obs_dim,):
             raise ValueError(f"obs must have shape ({self._agent.obs_dim},) (the cube-single state), got {obs.shape}")
+        check_finite("obs", obs)
         return self._agent.act(obs[None])[0]
 
 
@@ -122,6 +128,7 @@ def load_batch_agent(path, device=None, seed: int = 0, threads: int | None = 1, 
     (1 by default: with the other core busy, two threads wait on each other at every op,
     ``tests/benchmarks/plan_latency.py``; None leaves torch's default). ``bf16``: plan under
     bfloat16 autocast (``Planner.bf16``). ``overrides``: plan settings."""
+    seed = check_seed(seed, "seed")
     if threads is not None:
         torch.set_num_threads(threads)
     cfg, model, idm, norm, _ = load_models(path, device)

@@ -20,9 +20,16 @@ READABLE = ("pad_mini/1", FORMAT)   # pad_mini/1: files written before the setti
 
 
 def default_device(device=None) -> torch.device:
-    """``device`` if given, else CUDA when present, else CPU."""
+    """``device`` if given, else CUDA when present, else CPU. A CUDA device torch cannot see is refused."""
     if device is not None:
-        return torch.device(device)
+        try:
+            dev = torch.device(device)
+        except RuntimeError:
+            raise ValueError(f"device {device!r} is not a torch device: pass 'cpu' or 'cuda'") from None
+        if dev.type == "cuda" and (not torch.cuda.is_available() or (dev.index or 0) >= torch.cuda.device_count()):
+            raise ValueError(f"device {device!r} was asked for, but torch sees {torch.cuda.device_count()} CUDA "
+                             "GPU(s) here: pass device='cpu' (or leave it out to use a GPU when there is one)")
+        return dev
     return torch.device("cuda" if torch.cuda.is_available() else "cpu")
 
 

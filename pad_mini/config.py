@@ -8,6 +8,7 @@ two latents; 1 in the paper).
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import asdict, dataclass, field, fields, replace
 
 
@@ -154,8 +155,10 @@ class PlanConfig:
 
     def __post_init__(self):
         for name in ("num_candidates", "top_k", "refine_steps", "replan_every"):
-            _check(isinstance(getattr(self, name), int) and getattr(self, name) >= 1,
-                   f"plan setting {name} must be a positive integer, got {getattr(self, name)!r}")
+            v = getattr(self, name)
+            _check(isinstance(v, numbers.Integral) and not isinstance(v, bool) and v >= 1,
+                   f"plan setting {name} must be a positive integer, got {v!r}")
+            setattr(self, name, int(v))           # numpy integers stored as int (results are JSON)
         _check(self.top_k <= self.num_candidates, f"top_k={self.top_k} is larger than num_candidates="
                                                   f"{self.num_candidates}: choose K <= B (Alg. 2, line 10)")
 

@@ -56,12 +56,20 @@ def check_bf16(device) -> None:
                          "bfloat16 would be several times slower than float32: plan without --bf16 / bf16=True")
 
 
+def check_plan_fits(plan_cfg: PlanConfig, horizon: int) -> None:
+    """Refuse a plan setting that would execute more transitions than a plan holds (Sec. 4.4: N <= H)."""
+    if plan_cfg.replan_every > horizon:
+        raise ValueError(f"replan_every={plan_cfg.replan_every} is more than the plan's H={horizon} latents: "
+                         f"a plan executes at most H transitions before the next one; choose N <= {horizon}")
+
+
 class Planner:
     """Alg. 2 with the trained f, E, p and the inverse dynamics g."""
 
     def __init__(self, model: PaD, idm: InverseDynamics, norm: Normalizer, plan_cfg: PlanConfig,
                  generator: torch.Generator | None = None, bf16: bool = False):
         self.model, self.idm, self.norm, self.cfg = model, idm, norm, plan_cfg
+        check_plan_fits(plan_cfg, model.cfg.horizon)
         self.device = next(model.parameters()).device
         self.gen = generator or torch.Generator(device="cpu").manual_seed(0)
         self.bf16 = bf16  # refine and score candidates under bfloat16 autocast (matmuls ~2x faster on a CPU with AVX512-BF16)
