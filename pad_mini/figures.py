@@ -472,10 +472,18 @@ def plot_episode_lengths(results: dict, ax=None):
 # make figures: the README's PNGs
 # ----------------------------------------------------------------------------------------------
 def _result(data: Path, kind: str) -> dict | None:
-    from .results import shipped_read
+    """The shipped read of ``kind``, if it exists and is the protocol's read (else None, saying why)."""
+    from .results import named_checkpoint, read_problems, shipped_read
 
     path = shipped_read(kind, root=data)
-    return json.loads(path.read_text()) if path.exists() else None
+    if not path.exists():
+        return None
+    res = json.loads(path.read_text())
+    problems = read_problems(res, seed=0, checkpoint=named_checkpoint(res, data))
+    if problems:
+        print(f"left out {path}: {'; '.join(problems)}")
+        return None
+    return res
 
 
 def fig_success(data: Path):
@@ -598,6 +606,17 @@ def main(argv=None) -> int:
     ap.add_argument("--task", type=int, default=None, help="task of the rollout (default: best measured)")
     args = ap.parse_args(argv)
     out = args.out or args.data / "figures"
+    from .checks import check_out_dir
+
+    try:
+        if not args.data.is_dir():
+            raise ValueError(f"--data {args.data} is not a folder (the one holding checkpoints/ and results/)")
+        if args.task is not None and args.task not in TASK_IDS:
+            raise ValueError(f"--task {args.task} is not a cube-single task: choose one of {list(TASK_IDS)}")
+        check_out_dir(out)
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     plt.switch_backend("Agg")
     style()
     out.mkdir(parents=True, exist_ok=True)

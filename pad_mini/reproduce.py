@@ -111,6 +111,9 @@ def reproduce(dataset: str, seed: int = 0, eval_seed: int = 0, threads: int | No
         cfg = replace(cfg, name=cfg.name + "-noproj", model=replace(cfg.model, use_projector=False))
     every = 0 if curve is None else default_every(cfg.train.steps) if curve == -1 else curve
     n = 5 if every else 4
+    expect = dict(episodes=episodes, seed=eval_seed, planner=dict(asdict(cfg.plan), bf16=False))
+    if p["result"].exists():                            # a read that is not this one is refused before any work
+        _check_result(p["result"], **expect)
     t0 = time.time()
 
     stage(1, f"dataset {p['dataset']}", n)
@@ -130,8 +133,8 @@ def reproduce(dataset: str, seed: int = 0, eval_seed: int = 0, threads: int | No
 
     stage(3, f"protocol, eval seed {eval_seed} -> {p['result']}", n)
     if p["result"].exists():
-        res = json.loads(p["result"].read_text())
-        print(f"    {p['result']} exists", flush=True)
+        res = _check_result(p["result"], checkpoint=p["checkpoint"], **expect)
+        print(f"    {p['result']} exists and is this read", flush=True)
     else:
         partial = p["result"].with_name(p["result"].name + ".partial.jsonl")
         # The recipe's plan setting (B, K, T, N), whatever the run stored when it trained.
@@ -160,6 +163,18 @@ def reproduce(dataset: str, seed: int = 0, eval_seed: int = 0, threads: int | No
     return res
 
 
+def _check_result(path: Path, **expect) -> dict:
+    """The result in ``path`` if it is the read ``expect`` describes (``results.read_problems``)."""
+    from .results import read_problems
+
+    res = json.loads(path.read_text())
+    problems = read_problems(res, **expect)
+    if problems:
+        raise ValueError(f"{path} exists but is not this stage's read ({'; '.join(problems)}): move it away "
+                         "to read again")
+    return res
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m pad_mini.reproduce", description=__doc__.split("\n")[0])
     ap.add_argument("--dataset", required=True, help="play or noisy")
@@ -183,6 +198,9 @@ def main(argv=None) -> int:
         for flag, v in (("--threads", args.threads), ("--workers", args.workers)):
             if v is not None and v < 1:
                 raise ValueError(f"{flag} must be at least 1, got {v}")
+        from .checks import warn_threads
+
+        warn_threads(args.threads)
         if args.ship and args.no_projector:
             raise ValueError("--ship writes the recipe's shipped file; the projector ablation is not shipped")
         if args.ship and args.preset:

@@ -23,10 +23,10 @@ def test_wilson_interval_holds_the_rate():
 
 
 def test_make_figures_reads_only_the_data_folder_it_is_given(tmp_path):
-    episodes = [dict(success=True, length=80), dict(success=False, length=200)]
-    task = dict(success_rate=0.5, mean_length_success=80.0, lengths_success=[80], episodes=episodes)
-    result = dict(env="cube-single-play-v0", overall_success=0.5, mean_length_success=80.0,
-                  per_task={str(k): task for k in range(1, 6)})
+    episodes = [dict(success=True, length=80), dict(success=False, length=200)] * 10
+    task = dict(success_rate=0.5, mean_length_success=80.0, lengths_success=[80] * 10, episodes=episodes)
+    result = dict(env="cube-single-play-v0", overall_success=0.5, mean_length_success=80.0, episodes_per_task=20,
+                  tasks=[1, 2, 3, 4, 5], seed=0, per_task={str(k): task for k in range(1, 6)})
     (tmp_path / "results").mkdir()
     (tmp_path / "results" / "cpu-play-seed0-evalseed0.json").write_text(json.dumps(result))
     (tmp_path / "checkpoints").mkdir()

@@ -8,10 +8,17 @@ from pad_mini.reproduce import paths
 from pad_mini.results import fmt, mean_std, overall, recipe_reads
 
 
+def protocol_read(success, eval_seed=0, episodes=20):
+    """A result as evaluate writes it, as far as readers look: the protocol's 5 tasks x ``episodes``."""
+    task = dict(episodes=[dict(seed=i, success=i < success * episodes) for i in range(episodes)])
+    return dict(overall_success=success, episodes_per_task=episodes, tasks=[1, 2, 3, 4, 5], seed=eval_seed,
+                per_task={str(k): task for k in range(1, 6)})
+
+
 def write(root, dataset, seed, eval_seed, success, projector=True):
     p = paths(dataset, seed, eval_seed, root=root, projector=projector)["result"]
     p.parent.mkdir(parents=True, exist_ok=True)
-    p.write_text(json.dumps(dict(overall_success=success)))
+    p.write_text(json.dumps(protocol_read(success, eval_seed)))
 
 
 def test_recipe_reads_finds_only_the_existing_seeds_of_one_eval_seed(tmp_path):
