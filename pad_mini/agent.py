@@ -130,5 +130,6 @@ def load_batch_agent(path, device=None, seed: int = 0, threads: int | None = 1, 
     if bad:
         raise TypeError(f"unknown planner settings {sorted(bad)}; choose from {sorted(known)}")
     plan_cfg = replace(cfg.plan, **{k: v for k, v in overrides.items() if v is not None})
-    planner = Planner(model, idm, norm, plan_cfg, torch.Generator().manual_seed(seed), bf16=bf16)
+    dev = next(model.parameters()).device
+    planner = Planner(model, idm, norm, plan_cfg, torch.Generator(device=dev).manual_seed(seed), bf16=bf16)
     return BatchAgent(planner, cfg.model.stride, cfg.model.max_past)

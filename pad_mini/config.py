@@ -81,6 +81,9 @@ class Phase:
         _check(self.goal_min is None or self.goal_min >= 1, f"a phase's goal_min must be >= 1, got {self.goal_min!r}")
 
 
+PRECISIONS = ("float32", "tf32", "bfloat16")
+
+
 @dataclass
 class TrainConfig:
     """Alg. 1 and its optimiser (App. B). ``steps``, ``lr``, ``lr_min``, ``first_weight`` and
@@ -107,6 +110,8 @@ class TrainConfig:
                                       # min(decay, (1 + n) / (10 + n)) after n updates
     phases: tuple = ()                # Phase, ...: a staged schedule (cosine restarts, weights per stage);
                                       # empty: one phase of ``steps`` from lr to lr_min (App. B)
+    precision: str = "float32"        # 'float32'; on CUDA 'tf32' (TF32 matmuls) or 'bfloat16' (autocast,
+                                      # TF32 for the rest; also on a CPU with native bfloat16 matmuls)
 
     def __post_init__(self):
         for name in ("steps", "batch_size", "refine_steps", "log_every"):
@@ -119,6 +124,8 @@ class TrainConfig:
         _check(self.idm_final_steps >= 0, f"idm_final_steps must be >= 0, got {self.idm_final_steps!r}")
         _check(self.idm_latents in ("encoded", "refined"),
                f"idm_latents must be 'encoded' or 'refined', got {self.idm_latents!r}")
+        _check(self.precision in PRECISIONS, f"precision must be one of {', '.join(PRECISIONS)}, "
+                                             f"got {self.precision!r}")
         _check(not self.phases or self.steps == sum(p.steps for p in self.phases),
                f"steps={self.steps} differs from its phases' {sum(p.steps for p in self.phases)} updates: a "
                "staged schedule sets its own length (for a short run, replace phases=() and set steps)")

@@ -21,6 +21,12 @@ class Normalizer:
     def __call__(self, s: torch.Tensor) -> torch.Tensor:
         return (s - self.mean.to(s.device)) / self.std.to(s.device)
 
+    def to(self, device) -> "Normalizer":
+        """The same normaliser with its statistics on ``device`` (no copy per call there)."""
+        out = Normalizer.__new__(Normalizer)
+        out.mean, out.std = self.mean.to(device), self.std.to(device)
+        return out
+
     def state_dict(self) -> dict:
         return {"mean": self.mean.tolist(), "std": self.std.tolist()}
 

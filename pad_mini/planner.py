@@ -26,7 +26,7 @@ class Plan:
     lam: torch.Tensor           # (E, B) every candidate's lambda
     energy: torch.Tensor        # (E, B) every candidate's final energy (Alg. 2, line 9)
     top_k: torch.Tensor         # (E, K) indices of the K lowest energies
-    latents: list               # T+1 tensors (E, B, H, D): before and after every refinement step
+    latents: list               # T+1 tensors (E, B, H, D): before and after every refinement step (none unless recorded)
     z_past: torch.Tensor        # (E, P_max, D) the encoded past window
 
     def for_env(self, i: int) -> "Plan":
@@ -63,7 +63,11 @@ class Planner:
                  generator: torch.Generator | None = None, bf16: bool = False):
         self.model, self.idm, self.norm, self.cfg = model, idm, norm, plan_cfg
         self.device = next(model.parameters()).device
-        self.gen = generator or torch.Generator(device="cpu").manual_seed(0)
+        self.norm = norm.to(self.device)
+        self.gen = generator or torch.Generator(device=self.device).manual_seed(0)   # z0, lambda drawn there
+        if self.gen.device.type != self.device.type:
+            raise ValueError(f"the planner's generator is on {self.gen.device}, its model on {self.device}: "
+                             "draw on the model's device, torch.Generator(device=...)")
         self.bf16 = bf16  # refine and score candidates under bfloat16 autocast (matmuls ~2x faster on a CPU with AVX512-BF16)
         if bf16:
             check_bf16(self.device)
@@ -75,7 +79,9 @@ class Planner:
     def plan(self, past_obs: torch.Tensor, goal_obs: torch.Tensor, record: bool = True) -> Plan:
         """past_obs (E, P, S) raw strided past states ending with the current one; goal_obs (E, S).
 
-        ``record=False`` keeps only the first and last latents (cheaper in closed loop).
+        ``record=False`` keeps no candidate's latents (``latents`` is empty): closed loop needs only
+        the chosen plan, and on a GPU copying every candidate back to the host would cost more than
+        planning (E * B * H * D floats per step).
         """
         mc, pc = self.model.cfg, self.cfg
         E, B, K = past_obs.shape[0], pc.num_candidates, pc.top_k
@@ -86,8 +92,8 @@ class Planner:
             goal = self.norm(goal_obs.to(dev))                                             # (E, S)
         z_past_b = z_past.repeat_interleave(B, dim=0)                                      # (E*B, P_max, D) Alg. 2 l.1
         goal_b = goal.repeat_interleave(B, dim=0)                                          # (E*B, S)
-        z0 = torch.randn(E * B, H, D, generator=self.gen).to(dev)                          # Alg. 2, line 2
-        lam = torch.rand(E * B, generator=self.gen).to(dev)                                # Alg. 2, line 3
+        z0 = torch.randn(E * B, H, D, generator=self.gen, device=dev)                      # Alg. 2, line 2
+        lam = torch.rand(E * B, generator=self.gen, device=dev)                            # Alg. 2, line 3
         with self.precision():
             ref = refine(self.model, z0, z_past_b, goal_b, lam, pc.refine_steps, create_graph=False)  # lines 4-8
             with torch.no_grad():
@@ -97,12 +103,12 @@ class Planner:
             lam_eb = lam.view(E, B)
             top = torch.topk(-energy, K, dim=1).indices                                    # (E, K) line 10
             logits = -lam_eb.gather(1, top)                                                # (E, K) line 11
-            pick = torch.multinomial(torch.softmax(logits, dim=1).cpu(), 1, generator=self.gen).squeeze(1)
-            chosen = top.gather(1, pick.to(dev)[:, None]).squeeze(1)                       # (E,)
+            pick = torch.multinomial(torch.softmax(logits, dim=1), 1, generator=self.gen)  # (E, 1)
+            chosen = top.gather(1, pick).squeeze(1)                                        # (E,)
             z_all = zT.view(E, B, H, D)
             z_plan = z_all[torch.arange(E, device=dev), chosen]                            # (E, H, D) line 12
             actions = self.decode(z_past[:, -1], z_plan, pc.replan_every)                  # (E, N*s, A)
-        keep = ref.latents if record else [ref.latents[0], ref.latents[-1]]
+        keep = ref.latents if record else []
         return Plan(chosen.cpu(), z_plan.cpu(), actions.cpu(), lam_eb.cpu(), energy.cpu(), top.cpu(),
                     [z.float().view(E, B, H, D).cpu() for z in keep], z_past.cpu())
 

@@ -26,12 +26,15 @@ def refine_step(model, z, z_past, goal, lam, create_graph: bool):
 
     ``E.sum()`` is differentiated: correct only because samples never interact
     inside ``model.energy`` (no BatchNorm), so each sample gets its own gradient.
+    A non-finite gradient raises in planning; in training (``create_graph``) it makes the loss
+    non-finite, which the trainer checks on logging steps and before every checkpoint, so the
+    step does not wait on the host to read a flag.
     """
     with torch.enable_grad():  # planning works even when the caller is under no_grad
         z = z.detach().requires_grad_(True)                   # stop-gradient between steps (Alg. 1, line 13)
         energy = model.energy(z, z_past, goal, lam)           # (B,)     Alg. 1, line 9
         (grad,) = torch.autograd.grad(energy.sum(), z, create_graph=create_graph)  # (B, H, D)
-        if not torch.isfinite(grad).all():
+        if not create_graph and not torch.isfinite(grad).all():
             raise FloatingPointError("non-finite grad_z E in refinement: lower eta or the learning rate")
         z_raw = z - model.eta * grad                          # raw descent step, Alg. 1, line 10
         z_next = model.projector(z_raw)                       # projection p_theta, Alg. 1, line 11

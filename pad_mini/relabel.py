@@ -28,7 +28,7 @@ def arccos_sample(n: int, gen: torch.Generator) -> torch.Tensor:
 
     Inverse CDF: F(r) = (2/pi) arcsin(r), so r = sin(pi u / 2) with u ~ U(0, 1).
     """
-    u = torch.rand(n, generator=gen)
+    u = torch.rand(n, generator=gen, device=gen.device)
     return torch.sin(0.5 * math.pi * u)
 
 
@@ -54,8 +54,8 @@ def corrupt(z_clean: torch.Tensor, gen: torch.Generator):
     z_clean (B, H, D) -> (z0 (B, H, D), beta (B,)).
     """
     B = z_clean.shape[0]
-    beta = torch.rand(B, generator=gen).to(z_clean)                  # (B,)
-    eps = torch.randn(z_clean.shape, generator=gen).to(z_clean)      # (B, H, D)
+    beta = torch.rand(B, generator=gen, device=gen.device).to(z_clean)              # (B,)
+    eps = torch.randn(z_clean.shape, generator=gen, device=gen.device).to(z_clean)  # (B, H, D)
     return mix_noise(z_clean, beta[:, None, None], eps), beta
 
 
@@ -73,11 +73,14 @@ class Windows:
 
 
 class WindowSampler:
-    """Draws relabeled windows from episodes given as ``(E, 2)`` row bounds."""
+    """Draws relabeled windows from episodes given as ``(E, 2)`` row bounds, gathered on ``device``
+    where the arrays are kept (OGBench's 1M-row cube-single files take 132 MB there); draw with a
+    generator on that device."""
 
-    def __init__(self, observations: np.ndarray, actions: np.ndarray, bounds: np.ndarray, cfg: ModelConfig):
-        self.obs = torch.as_tensor(observations, dtype=torch.float32)   # (N, S)
-        self.act = torch.as_tensor(actions, dtype=torch.float32)        # (N, A)
+    def __init__(self, observations: np.ndarray, actions: np.ndarray, bounds: np.ndarray, cfg: ModelConfig,
+                 device="cpu"):
+        self.obs = torch.as_tensor(observations, dtype=torch.float32, device=device)   # (N, S)
+        self.act = torch.as_tensor(actions, dtype=torch.float32, device=device)        # (N, A)
         self.cfg = cfg
         s, P, H = cfg.stride, cfg.max_past, cfg.horizon
         need = (P - 1) * s + H * s + 1  # rows one window spans
@@ -86,9 +89,9 @@ class WindowSampler:
         if not keep.any():
             raise ValueError(f"no episode is long enough for a window of {need} rows "
                              f"(P_max={P}, H={H}, stride={s}); longest has {lengths.max()} rows")
-        self.bounds = torch.as_tensor(bounds[keep], dtype=torch.long)   # (E, 2)
+        self.bounds = torch.as_tensor(bounds[keep], dtype=torch.long, device=device)   # (E, 2)
         n_starts = torch.as_tensor(lengths[keep] - H * s, dtype=torch.float64)
-        self.weights = n_starts / n_starts.sum()                         # episodes weighted by windows
+        self.weights = (n_starts / n_starts.sum()).to(device)            # episodes weighted by windows
 
     def sample(self, batch: int, gen: torch.Generator, goal_lo: int | None = None) -> Windows:
         """``goal_lo``: G's lower end for this batch (default: the model's ``goal_lo``)."""
@@ -101,14 +104,16 @@ class WindowSampler:
         lo = a + (P - 1) * s                    # earliest t with P real past states
         hi = b - 1 - H * s                      # latest t whose future stays in the episode
         lo = torch.minimum(lo, hi)
-        t = lo + (torch.rand(batch, generator=gen) * (hi - lo + 1).double()).long().clamp_max(hi - lo)
-        k = torch.arange(P_max - 1, -1, -1)                                            # (P_max,)
+        dev = self.obs.device
+        t = lo + (torch.rand(batch, generator=gen, device=dev) * (hi - lo + 1).double()).long().clamp_max(hi - lo)
+        k = torch.arange(P_max - 1, -1, -1, device=dev)                                # (P_max,)
         back = torch.minimum(k[None, :], (P - 1)[:, None])                             # edge padding
         past_idx = t[:, None] - back * s                                               # (B, P_max)
-        fut_idx = t[:, None] + torch.arange(1, H + 1)[None, :] * s                     # (B, H)
-        lam = torch.rand(batch, generator=gen)                                         # (B,)
+        fut_idx = t[:, None] + torch.arange(1, H + 1, device=dev)[None, :] * s         # (B, H)
+        lam = torch.rand(batch, generator=gen, device=dev)                             # (B,)
         G = goal_index(lam, goal_lo, H)                                                # (B,) in [G_lo, H]
         goal_idx = t + G * s                                                           # (B,)
-        act_idx = t[:, None, None] + (torch.arange(H)[:, None] * s + torch.arange(s)[None, :])[None]  # (B, H, s)
+        act_idx = t[:, None, None] + (torch.arange(H, device=dev)[:, None] * s
+                                      + torch.arange(s, device=dev)[None, :])[None]      # (B, H, s)
         return Windows(past=self.obs[past_idx], future=self.obs[fut_idx], goal=self.obs[goal_idx],
                        lam=lam, actions=self.act[act_idx], past_len=P, index=t)

@@ -5,7 +5,11 @@ CLI::
     python -m pad_mini.train --dataset data/datasets/cube-single-play-v0.npz --preset cpu-play \\
         --out data/checkpoints/NAME.pt [--seed 0] [--resume]
 
-The log (one JSON object per line) goes to ``NAME.log.jsonl`` beside the checkpoint.
+    torchrun --nproc_per_node=N -m pad_mini.train --preset paper --dataset ... --out ... [--device cuda]
+
+The log (one JSON object per line) goes to ``NAME.log.jsonl`` beside the checkpoint. Under
+``torchrun`` the processes train data-parallel (``pad_mini.distributed``): the batch is split over
+them and rank 0 writes the checkpoint and the log.
 """
 from __future__ import annotations
 
@@ -15,6 +19,8 @@ import os
 import signal
 import sys
 import time
+import warnings
+from contextlib import nullcontext
 from dataclasses import replace
 from pathlib import Path
 
@@ -22,14 +28,16 @@ import torch
 import torch.nn.functional as F
 
 from . import data as data_mod
-from .checkpoint import FORMAT, config_of, default_device, load_raw, save_atomic
-from .config import PaDConfig, preset
+from . import distributed as dist_mod
+from .checkpoint import FORMAT, config_of, load_raw, save_atomic
+from .config import PRECISIONS, PaDConfig, preset
 from .cores import free_cores
 from .curve import snapshot_dir
 from .model import PaD, InverseDynamics
 from .normalize import Normalizer
 from .refine import refine
 from .relabel import WindowSampler, Windows, corrupt, goal_index
+from .seeding import derive_seed
 
 
 def encode_windows(model: PaD, norm: Normalizer, w: Windows, device):
@@ -73,7 +81,7 @@ def pad_loss(model: PaD, norm: Normalizer, w: Windows, gen: torch.Generator, ste
     step_losses = [latent_loss(z, z_clean, first_weight, goal_weight, goal_pos)
                    for z in ref.latents[1:]]                            # Alg. 1 line 12
     loss = torch.stack(step_losses).sum()
-    stats = {f"loss_step{t + 1}": l.item() for t, l in enumerate(step_losses)}
+    stats = {f"loss_step{t + 1}": l.detach() for t, l in enumerate(step_losses)}   # tensors: read when logged
     if with_stats:
         with torch.no_grad():
             e_ref = model.energy(ref.latents[-1].detach(), z_past, goal, lam)
@@ -98,7 +106,7 @@ def idm_refined_loss(model: PaD, idm: InverseDynamics, z_past, goal, lam, action
     (``TrainConfig.idm_latents = 'refined'``); the paper trains g on encoded latents only (Sec. 4.5).
     """
     B, H, D = z_past.shape[0], model.cfg.horizon, model.cfg.latent_dim
-    z0 = torch.randn(B, H, D, generator=gen).to(z_past)                          # (B, H, D) Alg. 2, line 2
+    z0 = torch.randn(B, H, D, generator=gen, device=gen.device).to(z_past)       # (B, H, D) Alg. 2, line 2
     z_plan = refine(model, z0, z_past, goal, lam, steps, create_graph=False).latents[-1]  # (B, H, D)
     return F.mse_loss(idm(z_past[:, -1].detach(), z_plan[:, 0].detach()), actions[:, 0])  # (B, s, A)
 
@@ -114,14 +122,60 @@ def make_optimizers(model: PaD, idm: InverseDynamics, cfg: PaDConfig):
     return opt, torch.optim.Adam(idm.parameters(), lr=cfg.train.idm_lr)
 
 
-def ema_of(module: torch.nn.Module, decay: float) -> torch.optim.swa_utils.AveragedModel:
-    """An exponential moving average of ``module``'s weights (torch's ``AveragedModel``), warmed up
-    so that early copies do not remember the initialisation: after n updates the decay is
-    min(decay, (1 + n) / (10 + n))."""
-    def lerp(averaged, current, n):
-        d = min(decay, (1 + float(n)) / (10 + float(n)))
-        torch._foreach_lerp_(averaged, current, 1 - d)               # avg <- d avg + (1 - d) current
-    return torch.optim.swa_utils.AveragedModel(module, multi_avg_fn=lerp)
+def ema_of(module: torch.nn.Module) -> torch.optim.swa_utils.AveragedModel:
+    """A copy of ``module`` that ``ema_update`` averages (torch's ``AveragedModel``: the copy and
+    its count ``n_averaged``, kept on the CPU)."""
+    return torch.optim.swa_utils.AveragedModel(module)
+
+
+@torch.no_grad()
+def ema_update(ema: torch.optim.swa_utils.AveragedModel, module: torch.nn.Module, decay: float) -> None:
+    """An exponential moving average, warmed up so that early copies do not remember the
+    initialisation: the first update copies, the one after n updates takes
+    avg <- d avg + (1 - d) current with d = min(decay, (1 + n) / (10 + n)). What
+    ``AveragedModel.update_parameters`` does with that average, with n read on the host: its own
+    reads of a count kept beside the weights wait for the GPU at every update."""
+    n = int(ema.n_averaged)                                             # a CPU tensor: no device sync
+    avg, cur = list(ema.module.parameters()), [p.detach() for p in module.parameters()]
+    if n == 0:
+        torch._foreach_copy_(avg, cur)
+    else:
+        torch._foreach_lerp_(avg, cur, 1 - min(decay, (1 + float(n)) / (10 + float(n))))
+    for b_avg, b in zip(ema.module.buffers(), module.buffers()):        # buffers follow the model
+        b_avg.copy_(b)
+    ema.n_averaged += 1
+
+
+def rng_bytes(gen: torch.Generator) -> bytes:
+    """A generator's state as bytes, which ``torch.load``'s ``map_location`` leaves alone."""
+    return gen.get_state().numpy().tobytes()
+
+
+def rng_state(saved) -> torch.Tensor:
+    """The CPU ByteTensor ``Generator.set_state`` takes, from ``rng_bytes`` or from the tensor that
+    files written before the device work hold (loaded on whatever device ``map_location`` named)."""
+    if isinstance(saved, (bytes, bytearray)):
+        return torch.frombuffer(bytearray(saved), dtype=torch.uint8)
+    if saved.is_meta:
+        raise ValueError("the checkpoint's generator state was loaded on the meta device: load it on a real one")
+    return saved.to("cpu", torch.uint8)
+
+
+def precision_context(precision: str, device: torch.device):
+    """The autocast context a training forward runs in: bfloat16 (``TrainConfig.precision``), else none.
+    TF32 matmuls ('tf32', and 'bfloat16' for what autocast leaves in float32) are set process-wide."""
+    if precision != "float32" and device.type == "cuda":
+        torch.backends.cuda.matmul.allow_tf32 = torch.backends.cudnn.allow_tf32 = True
+    if precision == "tf32" and device.type != "cuda":
+        raise ValueError(f"precision 'tf32' sets CUDA's TF32 matmuls; on {device} train in float32 or bfloat16")
+    if precision == "bfloat16":
+        from .planner import cpu_has_bf16
+
+        if device.type == "cpu" and not cpu_has_bf16():
+            raise ValueError("this CPU has no native bfloat16 matmuls (AVX512-BF16 or AMX): autocast would "
+                             "emulate them, slower than float32; train with --precision float32")
+        return lambda: torch.autocast(device.type, dtype=torch.bfloat16)
+    return nullcontext
 
 
 class Interrupted(Exception):
@@ -133,10 +187,23 @@ class Trainer:
 
     ``snapshot_every`` (updates, 0: none): keep the planning weights at every multiple in
     ``NAME.snapshots/step{N}.pt`` (and the un-averaged ones in ``step{N}-raw.pt`` when the run
-    keeps an EMA), for success against training time (``pad_mini.curve``)."""
+    keeps an EMA), for success against training time (``pad_mini.curve``). ``world``: this
+    process's place in a data-parallel run (``pad_mini.distributed``; one process by default).
 
-    def __init__(self, cfg: PaDConfig, dataset_path, out, seed: int = 0, device=None, snapshot_every: int = 0):
-        self.cfg, self.out, self.device = cfg, Path(out), default_device(device)
+    Everything an update touches lives on ``device``: the dataset's arrays, the generator of the
+    windows and the noise, the normaliser. The host reads a value from the device on logging steps
+    and before checkpoints only (the losses, and whether every loss since the last read was finite)."""
+
+    def __init__(self, cfg: PaDConfig, dataset_path, out, seed: int = 0, device=None, snapshot_every: int = 0,
+                 world: dist_mod.World = dist_mod.World()):
+        self.cfg, self.out, self.world = cfg, Path(out), world
+        self.device = dist_mod.device_for(world, device)
+        tc = cfg.train
+        if tc.batch_size % world.size:
+            raise ValueError(f"batch size {tc.batch_size} does not split over {world.size} processes: "
+                             f"give --batch-size a multiple of {world.size}")
+        self.batch = tc.batch_size // world.size                       # this rank's share of the batch
+        self.autocast = precision_context(tc.precision, self.device)
         self.snapshot_every = snapshot_every
         self.dataset_path = str(dataset_path)
         ds = data_mod.load(dataset_path)
@@ -145,17 +212,18 @@ class Trainer:
             raise ValueError(f"{dataset_path}: observations have {obs.shape[1]} dims, preset {cfg.name!r} "
                              f"expects {cfg.model.obs_dim} (cube-single)")
         self.dataset_fingerprint = data_mod.fingerprint(ds)   # the split a run trained on
-        self.norm = Normalizer.fit(obs, cfg.train.obs_std_floor)
-        self.sampler = WindowSampler(obs, ds["actions"], data_mod.episode_bounds(ds), cfg.model)
-        torch.manual_seed(seed)
+        self.norm = Normalizer.fit(obs, tc.obs_std_floor).to(self.device)
+        self.sampler = WindowSampler(obs, ds["actions"], data_mod.episode_bounds(ds), cfg.model, self.device)
+        torch.manual_seed(seed)                     # the same initial weights on every rank
         self.model = PaD(cfg).to(self.device)
         self.idm = InverseDynamics(cfg.model).to(self.device)
         self.opt, self.idm_opt = make_optimizers(self.model, self.idm, cfg)
-        d = cfg.train.ema_decay                     # the averaged copies plan; None once g's final steps began
-        self.ema = (ema_of(self.model, d), ema_of(self.idm, d)) if d > 0 else None
-        self.gen = torch.Generator().manual_seed(seed)
+        # the averaged copies plan; None once g's final steps began
+        self.ema = (ema_of(self.model), ema_of(self.idm)) if tc.ema_decay > 0 else None
+        self.gen = torch.Generator(device=self.device).manual_seed(dist_mod.rank_seed(seed, world))
         self.seed, self.step, self.idm_step, self.wall = seed, 0, 0, 0.0
         self.log_path = self.out.with_suffix(".log.jsonl")
+        self.first_bad = torch.full((), NEVER, dtype=torch.long, device=self.device)   # first non-finite loss
 
     # -- checkpoints ---------------------------------------------------------------------
     def planning_weights(self) -> dict:
@@ -172,19 +240,38 @@ class Trainer:
 
     def state(self) -> dict:
         """``model`` and ``idm`` hold the planning weights (what ``load_models`` reads); with an EMA,
-        ``raw`` holds the trained ones the optimizer steps."""
+        ``raw`` holds the trained ones the optimizer steps. ``rng``: every rank's generator state
+        (bytes, in rank order) on ``rng_device``'s type, for ``world_size`` processes. A collective:
+        every rank calls it."""
         st = dict(self.weights_only(), optimizer=self.opt.state_dict(), idm_optimizer=self.idm_opt.state_dict(),
-                  rng=self.gen.get_state())
+                  rng=dist_mod.gather(rng_bytes(self.gen), self.world), rng_device=self.device.type,
+                  world_size=self.world.size)
         if self.ema:
             st.update(raw={"model": self.model.state_dict(), "idm": self.idm.state_dict()},
                       ema_updates=int(self.ema[0].n_averaged))
         return st
 
+    def check_finite(self) -> None:
+        """Raise if a loss since the start was not finite, naming its step; the weights it produced
+        are never written, so the last checkpoint stays good. Reads the device (a sync)."""
+        first = int(dist_mod.min_over_ranks(self.first_bad, self.world))
+        if first != NEVER:
+            where = (f"the last good checkpoint is {self.out} (step < {first})" if self.out.exists()
+                     else "before the first checkpoint")
+            raise FloatingPointError(f"non-finite loss at step {first} (a non-finite grad_z E in refinement, "
+                                     f"or the loss itself: lower eta or the learning rate); {where}")
+
     def save(self) -> None:
-        save_atomic(self.state(), self.out)
+        self.check_finite()
+        st = self.state()
+        if self.world.main:
+            save_atomic(st, self.out)
 
     def snapshot(self) -> None:
         """Keep this step's planning weights (and, with an EMA, the trained ones) for the curve."""
+        self.check_finite()
+        if not self.world.main:
+            return
         folder = snapshot_dir(self.out)
         save_atomic(dict(self.weights_only(), weights="ema" if self.ema else "raw"), folder / f"step{self.step:07d}.pt")
         if self.ema:
@@ -192,8 +279,11 @@ class Trainer:
                              weights="raw"), folder / f"step{self.step:07d}-raw.pt")
 
     def load(self, path) -> None:
-        """Resume the run stored in ``path``: same model and training settings, same seed, same split.
-        The plan setting is this run's config's: it does not change training."""
+        """Resume the run stored in ``path``: same model and training settings, same seed, same split,
+        as many processes. The plan setting is this run's config's: it does not change training.
+        Weights load onto this run's device whichever device wrote them; the generator continues
+        where it stopped when the device type is the same (a stream drawn on a CPU cannot continue on
+        a GPU: it restarts from a seed derived from the step, with a warning)."""
         ck = load_raw(path, map_location=self.device)
         if "optimizer" not in ck:
             raise ValueError(f"{path} holds weights only (no optimizer state): it plans but cannot be "
@@ -211,83 +301,108 @@ class Trainer:
             raise ValueError(f"{path} was trained on a split with fingerprint {ck['dataset_fingerprint']}, "
                              f"{self.dataset_path} has {self.dataset_fingerprint}: give the dataset it "
                              "trained on (the same generate command can write another split on another CPU)")
-        if "raw" in ck:                                  # a run with an EMA, before g's final steps
-            if not self.ema:
-                raise ValueError(f"{path} keeps an EMA of its weights; resume it with its ema_decay")
-            self.model.load_state_dict(ck["raw"]["model"])
-            self.idm.load_state_dict(ck["raw"]["idm"])
-            for e, part in zip(self.ema, ("model", "idm")):
-                e.module.load_state_dict(ck[part])
-                e.n_averaged.fill_(ck["ema_updates"])
-        else:                                            # no EMA, or it already replaced the weights
-            self.model.load_state_dict(ck["model"])
-            self.idm.load_state_dict(ck["idm"])
-            self.ema = None
-        self.opt.load_state_dict(ck["optimizer"])
-        self.idm_opt.load_state_dict(ck["idm_optimizer"])
-        self.norm = Normalizer.from_state_dict(ck["normalizer"])
-        self.gen.set_state(ck["rng"])
+        world = ck.get("world_size", 1)
+        if world != self.world.size:
+            raise ValueError(f"{path} was trained by {world} process(es), this run has {self.world.size}: resume "
+                             f"it with {'torchrun --nproc_per_node=' + str(world) if world > 1 else 'one process'}"
+                             " (each draws its own windows)")
+        if "raw" in ck and not self.ema:                 # a run with an EMA, before g's final steps
+            raise ValueError(f"{path} keeps an EMA of its weights; resume it with its ema_decay")
+        try:
+            if "raw" in ck:
+                self.model.load_state_dict(ck["raw"]["model"])
+                self.idm.load_state_dict(ck["raw"]["idm"])
+                for e, part in zip(self.ema, ("model", "idm")):
+                    e.module.load_state_dict(ck[part])
+                    e.n_averaged.fill_(ck["ema_updates"])
+            else:                                        # no EMA, or it already replaced the weights
+                self.model.load_state_dict(ck["model"])
+                self.idm.load_state_dict(ck["idm"])
+                self.ema = None
+            self.opt.load_state_dict(ck["optimizer"])
+            self.idm_opt.load_state_dict(ck["idm_optimizer"])
+            states = ck["rng"] if isinstance(ck["rng"], list) else [ck["rng"]]   # a tensor: files before
+            if ck.get("rng_device", "cpu") == self.device.type:
+                self.gen.set_state(rng_state(states[self.world.rank]))
+            else:
+                warnings.warn(f"{path}'s random stream was drawn on {ck['rng_device']}, this run draws on "
+                              f"{self.device.type}: it continues from a seed derived from step {ck['step']}, "
+                              "so it differs from a run that never moved", stacklevel=2)
+                self.gen.manual_seed(derive_seed(dist_mod.rank_seed(self.seed, self.world), ck["step"]))
+        except (RuntimeError, TypeError, KeyError, IndexError) as e:
+            raise ValueError(f"{path} cannot be resumed by this run: {type(e).__name__}: "
+                             f"{str(e).splitlines()[0] if str(e) else e!r}") from None
+        self.norm = Normalizer.from_state_dict(ck["normalizer"]).to(self.device)
         self.step, self.idm_step, self.wall = ck["step"], ck["idm_step"], ck["wall_time_s"]
-        if self.log_path.exists():  # keep only what the checkpoint has seen: a resumed log has no duplicates
+        if self.world.main and self.log_path.exists():  # keep only what the checkpoint has seen: no duplicates
             rows = [json.loads(l) for l in self.log_path.read_text().splitlines() if l.strip()]
             seen = [r for r in rows if r["step"] <= (self.step if r["phase"] == "pad" else self.idm_step)]
             self.log_path.write_text("".join(json.dumps(r) + "\n" for r in seen))
 
     # -- one update ----------------------------------------------------------------------
     def train_step(self, with_stats: bool = False) -> dict:
-        """Alg. 1 on one batch of relabeled windows, then one step of g on the same latents."""
+        """Alg. 1 on one batch of relabeled windows, then one step of g on the same latents.
+        Returns the log's values on a logging step (``with_stats``), else nothing: reading them
+        would wait for the device."""
         tc = self.cfg.train
         phase, _ = tc.phase_at(self.step)                                 # this update's lr, weights, goals
         self.model.train()
-        w = self.sampler.sample(tc.batch_size, self.gen, phase.goal_min)
-        where = (f"at step {self.step + 1}; the last good checkpoint is {self.out} (step <= {self.step})"
-                 if self.out.exists() else f"at step {self.step + 1}, before the first checkpoint")
-        try:
+        w = self.sampler.sample(self.batch, self.gen, phase.goal_min)
+        with self.autocast():
             loss, stats, z_past, z_clean = pad_loss(self.model, self.norm, w, self.gen, tc.refine_steps,
                                                     self.device, with_stats, phase.first_weight,
                                                     phase.goal_weight, phase.goal_min)
-        except FloatingPointError as e:  # a non-finite inner gradient (refine_step)
-            raise FloatingPointError(f"{e} {where}") from None
-        if not torch.isfinite(loss):
-            raise FloatingPointError(f"non-finite loss {loss.item()} {where}")
+        # the first non-finite loss's step, kept on the device (Alg. 1 has no such check: a guard)
+        self.first_bad = torch.where(torch.isfinite(loss.detach()) | (self.first_bad < NEVER), self.first_bad,
+                                     self.step + 1)
+        if with_stats:
+            self.check_finite()
         self.opt.zero_grad(set_to_none=True)
         loss.backward()
+        dist_mod.average_gradients(self.model.parameters(), self.world)  # the global batch's gradient
         gnorm = torch.nn.utils.clip_grad_norm_(self.model.parameters(), tc.grad_clip)
         lr = tc.lr_at(self.step)
         for group in self.opt.param_groups:
             group["lr"] = lr
         self.opt.step()
-        l_idm = idm_loss(self.idm, z_past, z_clean, w.actions.to(self.device))   # Sec. 4.5
+        l_idm = idm_loss(self.idm, z_past, z_clean, w.actions)                          # Sec. 4.5
         self.idm_opt.zero_grad(set_to_none=True)
         l_idm.backward()
+        dist_mod.average_gradients(self.idm.parameters(), self.world)
         self.idm_opt.step()
         if self.ema:
-            self.ema[0].update_parameters(self.model)
-            self.ema[1].update_parameters(self.idm)
+            ema_update(self.ema[0], self.model, tc.ema_decay)
+            ema_update(self.ema[1], self.idm, tc.ema_decay)
         self.step += 1
-        stats.update(loss=loss.item(), idm_loss=l_idm.item(), grad_norm=float(gnorm),
-                     eta=self.model.eta.item(), lr=lr)
-        return stats
+        if not with_stats:
+            return {}
+        stats = dist_mod.mean_over_ranks(dict({k: float(v) for k, v in stats.items()}, loss=loss.item(),
+                                              idm_loss=l_idm.item()), self.world, self.device)
+        return dict(stats, grad_norm=float(gnorm), eta=self.model.eta.item(), lr=lr)
 
-    def idm_finetune_step(self) -> float:
+    def idm_finetune_step(self) -> torch.Tensor:
         """g alone on the final, frozen encoder's latents (and, with ``idm_latents='refined'``, on
-        the first transition of plans refined from noise: the sum of both losses)."""
+        the first transition of plans refined from noise: the sum of both losses). Returns the loss
+        on the device."""
         tc = self.cfg.train
-        w = self.sampler.sample(tc.batch_size, self.gen)
+        w = self.sampler.sample(self.batch, self.gen)
         self.model.eval()
         with torch.no_grad():
             z_past, z_clean, goal, lam = encode_windows(self.model, self.norm, w, self.device)
-        actions = w.actions.to(self.device)
+        actions = w.actions
         loss = idm_loss(self.idm, z_past, z_clean, actions)
         if tc.idm_latents == "refined":
             loss = loss + idm_refined_loss(self.model, self.idm, z_past, goal, lam, actions, tc.refine_steps, self.gen)
         self.idm_opt.zero_grad(set_to_none=True)
         loss.backward()
+        dist_mod.average_gradients(self.idm.parameters(), self.world)
         self.idm_opt.step()
         self.idm_step += 1
-        return loss.item()
+        return loss.detach()
 
     def _log(self, row: dict) -> None:
+        if not self.world.main:
+            return
         self.log_path.parent.mkdir(parents=True, exist_ok=True)
         with self.log_path.open("a") as f:
             f.write(json.dumps(row) + "\n")
@@ -295,28 +410,35 @@ class Trainer:
     def run(self, stop_at: int | None = None, progress: bool = True, callback=None) -> None:
         """Train to ``cfg.train.steps`` (or ``stop_at``), then fine-tune g; checkpoint as we go.
         ``callback(row)`` sees every log row (a notebook's live plot). SIGINT or SIGTERM stop it at
-        the next step boundary with a checkpoint, raising ``Interrupted``."""
+        the next step boundary with a checkpoint, raising ``Interrupted``. With several processes
+        they agree on checkpoints and stops at logging steps (every ``log_every`` updates)."""
         from tqdm.auto import tqdm
 
         tc = self.cfg.train
         end = tc.steps if stop_at is None else min(tc.steps, stop_at)
         last_ckpt = t0 = time.time()
         stop = []
+        progress = progress and self.world.main
 
         def tick():  # training time so far, excluding checkpoint writes
             nonlocal t0
             self.wall += time.time() - t0
             t0 = time.time()
 
-        def boundary():  # between two updates: a periodic checkpoint, or the one an interrupt asked for
+        def boundary(logged: bool):  # between two updates: a periodic checkpoint, or the one an interrupt asked for
             nonlocal last_ckpt, t0
-            if stop or time.time() - last_ckpt > 60 * tc.checkpoint_minutes:
+            if self.world.size > 1 and not logged:      # processes agree where they read the device anyway
+                return
+            stopping, due = dist_mod.any_rank([bool(stop), time.time() - last_ckpt > 60 * tc.checkpoint_minutes],
+                                              self.world, self.device)
+            if stopping or due:
                 tick()
                 self.save()
                 last_ckpt = t0 = time.time()
-            if stop:
-                raise Interrupted(f"stopped by {stop[0]} at step {self.step} (g: {self.idm_step}); {self.out} "
-                                  "is saved: run the same command with --resume to continue")
+            if stopping:
+                raise Interrupted(f"stopped by {stop[0] if stop else 'a signal'} at step {self.step} "
+                                  f"(g: {self.idm_step}); {self.out} is saved: run the same command with "
+                                  "--resume to continue")
 
         handlers = {}
         if threading_main():
@@ -333,13 +455,13 @@ class Trainer:
                     row = {"phase": "pad", "step": self.step, "wall_time_s": round(self.wall, 2), **stats}
                     self._log(row)
                     bar.set_postfix(loss=f"{stats['loss']:.4f}", eta=f"{stats['eta']:.2f}")
-                    if callback is not None:
+                    if callback is not None and self.world.main:
                         callback(row)
                 if self.snapshot_every and self.step % self.snapshot_every == 0:
                     tick()
                     self.snapshot()
                     t0 = time.time()
-                boundary()
+                boundary(log_now)
             bar.close()
             if self.step >= tc.steps:
                 if self.ema:  # g's final steps decode the averaged encoder's latents: it now plans alone
@@ -348,14 +470,19 @@ class Trainer:
                     self.ema = None
                 for _ in tqdm(range(self.idm_step, tc.idm_final_steps), desc="inverse dynamics", disable=not progress):
                     loss = self.idm_finetune_step()
-                    if self.idm_step % tc.log_every == 0 or self.idm_step == tc.idm_final_steps:
-                        self._log({"phase": "idm", "step": self.idm_step, "idm_loss": loss})
-                    boundary()
+                    log_now = self.idm_step % tc.log_every == 0 or self.idm_step == tc.idm_final_steps
+                    if log_now:
+                        mean = dist_mod.mean_over_ranks({"idm_loss": loss.item()}, self.world, self.device)
+                        self._log({"phase": "idm", "step": self.idm_step, **mean})
+                    boundary(log_now)
             tick()
             self.save()
         finally:
             for sig, h in handlers.items():
                 signal.signal(sig, h)
+
+
+NEVER = 2 ** 62   # Trainer.first_bad while every loss was finite
 
 
 def threading_main() -> bool:
@@ -414,33 +541,48 @@ def run_files(out) -> list[Path]:
 
 def train(cfg: PaDConfig, dataset, out, seed: int = 0, resume: bool = False, device=None,
           stop_at: int | None = None, progress: bool = True, callback=None, threads: int | None = 1,
-          overwrite: bool = False, snapshot_every: int = 0) -> Trainer:
+          overwrite: bool = False, snapshot_every: int = 0, world: dist_mod.World = dist_mod.World()) -> Trainer:
     """Python entry point (notebooks, tests): build a Trainer, optionally resume ``out``, run.
 
     A fresh run refuses an ``out`` whose checkpoint, log or snapshots exist, unless ``overwrite``
     (which deletes them first); ``resume`` continues the checkpoint. ``threads``: torch's intra-op
     threads for this process (None leaves torch's default). Measured in
     ``tests/benchmarks/train_throughput.py``: two threads train 1.73x faster than one on an idle
-    2-core machine (faster than two gloo processes), but wait on each other when a core is busy."""
+    2-core machine (faster than two gloo processes), but wait on each other when a core is busy.
+    ``world``: this process's place in a data-parallel run, whose process group is set up
+    (``pad_mini.distributed.init``); rank 0 holds the lock and checks the files for every rank."""
     import shutil
 
     if threads is not None:
         torch.set_num_threads(threads)
     out = Path(out)
-    with RunLock(out):
-        found = run_files(out)
-        if resume and not out.exists():
-            raise FileNotFoundError(f"{out} does not exist: there is nothing to resume (drop --resume)")
-        if not resume and found:
-            if not overwrite:
-                raise FileExistsError(f"{', '.join(map(str, found))} exist(s): pass --resume to continue "
-                                      "that run, --overwrite to replace it, or choose a new --out")
-            for p in found:
-                shutil.rmtree(p) if p.is_dir() else p.unlink()
-        tr = Trainer(cfg, dataset, out, seed, device, snapshot_every)
+    lock = RunLock(out)
+
+    def take_lock_and_check():
+        lock.__enter__()
+        try:
+            found = run_files(out)
+            if resume and not out.exists():
+                raise FileNotFoundError(f"{out} does not exist: there is nothing to resume (drop --resume)")
+            if not resume and found:
+                if not overwrite:
+                    raise FileExistsError(f"{', '.join(map(str, found))} exist(s): pass --resume to continue "
+                                          "that run, --overwrite to replace it, or choose a new --out")
+                for p in found:
+                    shutil.rmtree(p) if p.is_dir() else p.unlink()
+        except BaseException:
+            lock.__exit__()
+            raise
+
+    dist_mod.on_main(take_lock_and_check, world)
+    try:
+        tr = Trainer(cfg, dataset, out, seed, device, snapshot_every, world)
         if resume:
             tr.load(out)
         tr.run(stop_at=stop_at, progress=progress, callback=callback)
+    finally:
+        if world.main:
+            lock.__exit__()
     return tr
 
 
@@ -468,12 +610,19 @@ def main(argv=None) -> int:
     ap.add_argument("--stop-at", type=int, default=None, help="stop (with a checkpoint) at this step")
     ap.add_argument("--threads", type=int, default=None,
                     help="torch CPU threads (default: 2 where two cores are free, else 1)")
-    ap.add_argument("--device", default=None)
+    ap.add_argument("--device", default=None,
+                    help="cpu, cuda or cuda:N (default: CUDA when present); under torchrun cuda is each "
+                         "process's GPU, cuda:LOCAL_RANK")
+    ap.add_argument("--precision", default=None, choices=PRECISIONS,
+                    help="float32 (default); on CUDA tf32 (TF32 matmuls) or bfloat16 (autocast)")
     args = ap.parse_args(argv)
+    world = dist_mod.World()
     try:
+        world = dist_mod.from_env()
         cfg = preset(args.preset)
         over = {k: v for k, v in dict(steps=args.steps, batch_size=args.batch_size, lr=args.lr, lr_min=args.lr_min,
-                                      refine_steps=args.refine_steps, ema_decay=args.ema_decay).items()
+                                      refine_steps=args.refine_steps, ema_decay=args.ema_decay,
+                                      precision=args.precision).items()
                 if v is not None}
         if cfg.train.phases and {"steps", "lr", "lr_min"} & set(over):
             raise ValueError(f"preset {cfg.name!r} trains in {len(cfg.train.phases)} phases of its own "
@@ -496,10 +645,19 @@ def main(argv=None) -> int:
         every = 0 if args.curve is None else default_every(cfg.train.steps) if args.curve == -1 else args.curve
         if every < 0:
             raise ValueError(f"--curve EVERY must be a positive number of updates, got {args.curve}")
-        tr = train(cfg, args.dataset, args.out, args.seed, args.resume, args.device, args.stop_at,
-                   threads=free_cores() if args.threads is None else args.threads, overwrite=args.overwrite,
-                   snapshot_every=every)
-        if every and tr.step >= cfg.train.steps:
+        if cfg.train.batch_size % world.size:
+            raise ValueError(f"--batch-size {cfg.train.batch_size} does not split over {world.size} processes: "
+                             f"give a multiple of {world.size}")
+        device = dist_mod.device_for(world, args.device)
+        if device.type == "cuda" and not torch.cuda.is_available():
+            raise ValueError(f"--device {args.device}: this torch sees no CUDA device (torch.cuda.is_available() "
+                             "is False); train on the CPU with --device cpu")
+        precision_context(cfg.train.precision, device)    # an unsupported precision fails before any work
+        dist_mod.init(world, device)
+        threads = args.threads or max(1, free_cores() // world.size)    # processes share the free cores
+        tr = train(cfg, args.dataset, args.out, args.seed, args.resume, device, args.stop_at, threads=threads,
+                   overwrite=args.overwrite, snapshot_every=every, world=world, progress=world.main)
+        if every and tr.step >= cfg.train.steps and world.main:
             from .curve import read_curve
 
             read_curve(args.out)
@@ -507,10 +665,13 @@ def main(argv=None) -> int:
         print(f"interrupted: {e}", file=sys.stderr)
         return 130
     except (FileNotFoundError, FileExistsError, ValueError, FloatingPointError) as e:
-        print(f"error: {e}", file=sys.stderr)
+        print(f"error: {e}" if world.size == 1 else f"error (rank {world.rank}): {e}", file=sys.stderr)
         return 2
-    print(f"saved {args.out} at step {tr.step} ({tr.model.num_parameters():,} parameters, "
-          f"{tr.wall / 60:.1f} min of training)")
+    finally:
+        dist_mod.close(world)
+    if world.main:
+        print(f"saved {args.out} at step {tr.step} ({tr.model.num_parameters():,} parameters, "
+              f"{tr.wall / 60:.1f} min of training{f' on {world.size} processes' if world.size > 1 else ''})")
     return 0
 
 

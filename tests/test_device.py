@@ -67,3 +67,107 @@ def test_cpu_losses_and_plans_are_unchanged(synthetic_dataset, tmp_path):
     assert p.lam[:, :3].tolist() == PINNED_PLAN["lam"]                     # drawn, not computed: exact
     assert p.energy[:, :3].flatten().tolist() == pytest.approx(np.ravel(PINNED_PLAN["energy"]), rel=REL)
     assert p.actions[0, 0].tolist() == pytest.approx(PINNED_PLAN["action"], rel=REL, abs=1e-6)
+
+
+def short_cfg(steps=6):
+    """The tiny preset as ``--preset tiny --steps 6`` trains it."""
+    cfg = preset("tiny")
+    return replace(cfg, train=replace(cfg.train, steps=steps))
+
+
+def test_the_generator_state_loads_whatever_map_location_is(synthetic_dataset, tmp_path, capsys):
+    """The sampler's generator is stored as bytes, which map_location leaves alone (a CUDA device
+    once made it a CUDA tensor that Generator.set_state refused); files holding the old tensor
+    resume too; a state that cannot be restored is one line and exit status 2."""
+    from pad_mini.checkpoint import load_raw
+    from pad_mini.train import Trainer, main, rng_state
+
+    out = tmp_path / "r.pt"
+    tr = train(short_cfg(), synthetic_dataset, out, progress=False, stop_at=3)
+    want = tr.gen.get_state()
+    ck = load_raw(out, map_location="meta")                              # every tensor on the meta device
+    assert next(iter(ck["model"].values())).is_meta
+    assert ck["world_size"] == 1 and ck["rng_device"] == "cpu"
+    assert torch.equal(rng_state(ck["rng"][0]), want) and rng_state(ck["rng"][0]).device.type == "cpu"
+    fresh = Trainer(short_cfg(), synthetic_dataset, out)
+    fresh.load(out)
+    assert torch.equal(fresh.gen.get_state(), want) and fresh.step == 3
+
+    old = load_raw(out)                                                  # the layout before: one tensor
+    old["rng"] = want.clone()
+    del old["rng_device"], old["world_size"]
+    torch.save(old, out)
+    fresh = Trainer(short_cfg(), synthetic_dataset, out)
+    fresh.load(out)
+    assert torch.equal(fresh.gen.get_state(), want)
+
+    old["rng"] = [b"not a generator state"]
+    torch.save(old, out)
+    args = ["--dataset", str(synthetic_dataset), "--preset", "tiny", "--steps", "6", "--out", str(out), "--resume"]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "cannot be resumed" in err
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
+def test_a_cpu_checkpoint_resumes_on_cuda(synthetic_dataset, tmp_path):
+    out = tmp_path / "c.pt"
+    train(short_cfg(), synthetic_dataset, out, progress=False, stop_at=3, device="cpu")
+    with pytest.warns(UserWarning, match="drawn on cpu"):
+        tr = train(short_cfg(), synthetic_dataset, out, progress=False, resume=True, device="cuda")
+    assert tr.step == 6 and tr.gen.device.type == "cuda"
+    assert next(tr.model.parameters()).device.type == "cuda"
+
+
+def test_bfloat16_second_order_gradients_match_float32():
+    """pad_loss's gradient (through grad_z E, second order) under bfloat16 autocast against float32,
+    on the tiny model with fixed windows and noise. Measured on a CPU: 0.3 % relative error over
+    all parameters, 1.3 % over the energy's (whose gradient reaches them only through grad_z E),
+    2.4 % on the worst single tensor. Tolerances: 2 %, 5 %, 10 %."""
+    from pad_mini.model import PaD
+    from pad_mini.normalize import Normalizer
+    from pad_mini.relabel import Windows
+    from pad_mini.train import pad_loss
+
+    cfg = preset("tiny")
+    m = cfg.model
+    torch.manual_seed(0)
+    model = PaD(cfg)
+    B, g = 64, torch.Generator().manual_seed(0)
+    w = Windows(past=torch.randn(B, m.max_past, m.obs_dim, generator=g),
+                future=torch.randn(B, m.horizon, m.obs_dim, generator=g),
+                goal=torch.randn(B, m.obs_dim, generator=g), lam=torch.rand(B, generator=g),
+                actions=torch.zeros(B, m.horizon, m.stride, m.action_dim), past_len=torch.ones(B),
+                index=torch.zeros(B))
+    norm = Normalizer(torch.zeros(m.obs_dim), torch.ones(m.obs_dim))
+
+    def grads(dtype):
+        model.zero_grad()
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=dtype is torch.bfloat16):
+            loss, *_ = pad_loss(model, norm, w, torch.Generator().manual_seed(1), 2, "cpu")
+        loss.backward()
+        return {n: p.grad.clone() for n, p in model.named_parameters() if p.grad is not None}
+
+    g32, g16 = grads(torch.float32), grads(torch.bfloat16)
+    assert g32.keys() == g16.keys()
+
+    def rel(keys):
+        a = torch.cat([g32[k].flatten() for k in keys])
+        b = torch.cat([g16[k].flatten() for k in keys])
+        return float((b - a).norm() / a.norm())
+
+    energy = [k for k in g32 if k.startswith("energy.")]
+    assert all(g32[k].norm() > 0 for k in energy)                       # second order reaches E
+    assert rel(list(g32)) < 0.02 and rel(energy) < 0.05
+    assert max(rel([k]) for k in g32 if g32[k].norm() > 0) < 0.10
+
+
+def test_precision_is_a_setting_checked_before_any_work(synthetic_dataset, tmp_path, capsys):
+    from pad_mini.train import main
+
+    with pytest.raises(ValueError, match="precision must be one of"):
+        replace(preset("tiny").train, precision="fp16")
+    out = tmp_path / "p.pt"
+    args = ["--dataset", str(synthetic_dataset), "--preset", "tiny", "--steps", "2", "--out", str(out)]
+    assert main(args + ["--precision", "tf32", "--device", "cpu"]) == 2
+    assert "tf32" in capsys.readouterr().err and not out.exists()
