@@ -58,9 +58,10 @@ def _sha(path: Path) -> str:
 
 
 def read_curve(out, result=None, episodes: int = CURVE_EPISODES, tasks=TASK_IDS, weights: str = "planning",
-               workers: int | None = None, progress: bool = True, final: bool = True) -> dict:
+               workers: int | None = None, progress: bool = True, final: bool = True, device=None) -> dict:
     """Read every snapshot of the run ``out`` (and, with ``final``, the finished checkpoint) on the
-    curve set; write and return the curve (``result``, default ``NAME-curve.json``)."""
+    curve set; write and return the curve (``result``, default ``NAME-curve.json``). ``device``:
+    where the planner runs (``pad_mini.evaluate.evaluate``)."""
     import torch
 
     from .checkpoint import load_raw
@@ -103,7 +104,7 @@ def read_curve(out, result=None, episodes: int = CURVE_EPISODES, tasks=TASK_IDS,
         t0 = time.time()
         partial = result.with_name(result.name + f".{sha}.partial.jsonl")
         res = evaluate(f, episodes=episodes, tasks=tasks, seed=CURVE_SEED, workers=workers, partial=partial,
-                       progress=progress)
+                       progress=progress, device=device)
         kind = "final" if f == out else torch.load(f, map_location="cpu", weights_only=False).get("weights")
         point = dict(snapshot=f.name, weights=kind,
                      step=res["train_step"], wall_time_s=res["train_wall_time_s"], checkpoint_sha256=sha,

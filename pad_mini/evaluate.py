@@ -127,14 +127,68 @@ def torch_threads(n: int | None) -> None:
         torch.set_num_threads(n)
 
 
+def worker_devices(device, workers: int, gpus: int | None = None) -> list:
+    """The device each of ``workers`` processes plans on: ``cuda`` (or None where CUDA is present)
+    with several GPUs visible spreads them round-robin, worker i on ``cuda:(i mod gpus)``; any
+    other device is every worker's."""
+    import torch
+
+    if device is None and torch.cuda.is_available():
+        device = "cuda"
+    if str(device) != "cuda":
+        return [device] * workers
+    if gpus is None:
+        gpus = torch.cuda.device_count()
+    return [f"cuda:{i % gpus}" for i in range(workers)] if gpus > 1 else [device] * workers
+
+
+def default_workers(device) -> int:
+    """Evaluation processes when ``--workers`` is not given: the free cores, at most two on a CPU
+    (each process plans there too); on a GPU the planner waits on the simulators, so every free core
+    runs one."""
+    import os
+
+    from .checkpoint import default_device
+
+    if default_device(device).type == "cuda":
+        return free_cores(at_most=os.cpu_count() or 1)
+    return free_cores()
+
+
+def check_device(device) -> None:
+    """Raise, before any worker starts, for a device this torch cannot plan on."""
+    import torch
+
+    if device is None:
+        return
+    try:
+        dev = torch.device(device)
+    except RuntimeError:
+        raise ValueError(f"--device {device!r} is not a device torch knows: give cpu, cuda or cuda:N") from None
+    if dev.type == "cuda" and (not torch.cuda.is_available() or (dev.index or 0) >= torch.cuda.device_count()):
+        raise ValueError(f"--device {device}: this torch sees {torch.cuda.device_count()} CUDA device(s); "
+                         "evaluate on the CPU with --device cpu")
+
+
 # -- one batch of episodes: the unit of work a worker process runs --------------------------
 _AGENT: dict = {}  # this process's agent, built once per checkpoint and plan settings
+_DEVICE: list = []  # this worker's own device, when ``worker_devices`` gave each its own
+
+
+def _pin_device(devices: list, counter) -> None:
+    """A pool worker's initializer: take the next device of ``devices``."""
+    with counter.get_lock():
+        i = counter.value
+        counter.value += 1
+    _DEVICE[:] = [devices[i % len(devices)]]
 
 
 def _run_batch(job: dict) -> dict:
     from .agent import load_batch_agent
     from .video import write_mp4
 
+    if _DEVICE:
+        job = dict(job, device=_DEVICE[0])
     key = json.dumps([str(job["checkpoint"]), job["device"], job["bf16"], job["overrides"]])
     if key not in _AGENT:
         _AGENT.clear()
@@ -165,7 +219,9 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
     """Evaluate a checkpoint on cube-single tasks; return the result dict (what the CLI writes).
 
     ``workers`` processes (each with its own envs and one torch thread) share the batches; with one
-    worker the batches run in this process with ``threads`` torch threads. ``overrides``: plan
+    worker the batches run in this process with ``threads`` torch threads. ``device``: where the
+    planner runs (None: CUDA when present); ``cuda`` with several GPUs visible spreads the workers
+    over them (``worker_devices``). A GPU draws other noise than a CPU: its results are its own. ``overrides``: plan
     settings (num_candidates, top_k, refine_steps, replan_every). ``partial``: a JSON-lines file
     that records each finished batch; a call with the same checkpoint and settings skips the batches
     it holds (an interrupted protocol resumes with the same outcome, since each batch reseeds itself).
@@ -189,6 +245,7 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
     overrides = {k: v for k, v in overrides.items() if v is not None}
     if baseline and (overrides or bf16):
         raise ValueError(f"{checkpoint} is a {baseline.upper()} policy: it has no plan settings to override")
+    check_device(device)
     if bf16:
         from .planner import check_bf16
 
@@ -196,7 +253,9 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
     planner = {baseline: True} if baseline else dict(replace(config_of(ckpt).plan, **overrides).__dict__, bf16=bf16)
     commit, t_start = git_commit(), time.time()
     sha = hashlib.sha256(Path(checkpoint).read_bytes()).hexdigest()[:16]
-    key = json.dumps(dict(sha=sha, env=env_name, seed=seed, n_envs=n_envs, planner=planner), sort_keys=True)
+    dev_type = default_device(device).type
+    key = dict(sha=sha, env=env_name, seed=seed, n_envs=n_envs, planner=planner)
+    key = json.dumps(key if dev_type == "cpu" else dict(key, device=dev_type), sort_keys=True)  # a GPU's draws differ
     jobs = [dict(checkpoint=str(checkpoint), device=device, baseline=baseline, bf16=bf16, overrides=overrides,
                  env=env_name, seed=seed, task=task, start=start, count=min(n_envs, episodes - start),
                  video_dir=str(video_dir) if video_dir is not None and start == 0 else None,
@@ -223,7 +282,8 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
         for job in jobs:
             record(_run_batch(job))
     else:
-        with mp.get_context("spawn").Pool(min(workers, len(jobs))) as pool:
+        ctx, n = mp.get_context("spawn"), min(workers, len(jobs))
+        with ctx.Pool(n, initializer=_pin_device, initargs=(worker_devices(device, n), ctx.Value("i", 0))) as pool:
             for res in pool.imap_unordered(_run_batch, jobs):
                 record(res)
     bar.close()
@@ -252,7 +312,7 @@ def evaluate(checkpoint, episodes: int = 20, tasks=TASK_IDS, seed: int = 0, vide
         env_steps_per_s=env_steps / wall, n_envs=n_envs, workers=workers,
         train_step=ckpt.get("step"), train_wall_time_s=ckpt.get("wall_time_s"), config=ckpt["config"],
         dataset_fingerprint=ckpt.get("dataset_fingerprint"),   # the split it trained on (None: not stored)
-        git_commit=commit, torch_threads=1 if workers > 1 else threads, videos=videos,
+        git_commit=commit, torch_threads=1 if workers > 1 else threads, videos=videos, device=dev_type,
         checkpoint_sha256=sha, resumed_batches=resumed)
 
 
@@ -299,14 +359,18 @@ def main(argv=None) -> int:
     ap.add_argument("--replan-every", type=int, default=None, help="N (default: the checkpoint's)")
     ap.add_argument("--bf16", action="store_true", help="plan under bfloat16 autocast (faster, other rounding)")
     ap.add_argument("--threads", type=int, default=1, help="torch threads with --workers 1")
+    ap.add_argument("--device", default=None,
+                    help="where the planner runs: cpu, cuda (several GPUs: the workers round-robin) or cuda:N "
+                         "(default: CUDA when present)")
     args = ap.parse_args(argv)
     stop_workers_on_sigterm()
     command = "python -m pad_mini.evaluate " + " ".join(argv if argv is not None else sys.argv[1:])
     partial = args.out.with_name(args.out.name + ".partial.jsonl")   # a killed read resumes from it
     try:
+        check_device(args.device)
         res = evaluate(args.checkpoint, args.episodes, args.tasks, args.seed, args.video_dir, args.env,
-                       args.envs, free_cores() if args.workers is None else args.workers, num_candidates=args.num_candidates,
-                       bf16=args.bf16, threads=args.threads, partial=partial, top_k=args.top_k,
+                       args.envs, default_workers(args.device) if args.workers is None else args.workers,
+                       num_candidates=args.num_candidates, device=args.device, bf16=args.bf16, threads=args.threads, partial=partial, top_k=args.top_k,
                        refine_steps=args.refine_steps, replan_every=args.replan_every)
     except (FileNotFoundError, ValueError, TypeError) as e:
         print(f"error: {e}", file=sys.stderr)

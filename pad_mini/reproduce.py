@@ -89,14 +89,15 @@ def stage(n: int, what: str, of: int = 4) -> None:
 def reproduce(dataset: str, seed: int = 0, eval_seed: int = 0, threads: int | None = None,
               workers: int | None = None, root: Path = Path("data"), episodes: int = 20,
               progress: bool = True, cfg=None, projector: bool = True, recipe: str | None = None,
-              curve: int | None = None) -> dict:
+              curve: int | None = None, device=None) -> dict:
     """Run the stages for one recipe and training seed; return the protocol's result dict.
     ``recipe`` names another preset than the dataset's recipe (``lecture-play``); ``cfg`` replaces
     the preset (tests train the tiny preset through the same stages); ``projector=False`` is the
     ablation of Table 4 (refinement without p). ``curve``: keep the weights every ``curve`` updates
-    (-1: a ninth of the run) and read them on the curve set (``pad_mini.curve``)."""
+    (-1: a ninth of the run) and read them on the curve set (``pad_mini.curve``). ``device``: where
+    training and planning run (None: CUDA when present, else the CPU)."""
     from .curve import default_every, read_curve
-    from .evaluate import evaluate, write_result
+    from .evaluate import check_device, default_workers, evaluate, write_result
     from .train import train
 
     if dataset not in RECIPES:
@@ -105,6 +106,8 @@ def reproduce(dataset: str, seed: int = 0, eval_seed: int = 0, threads: int | No
         preset(recipe)                                  # an unknown preset fails here, before any work
     if not 0 <= seed < 2**63 or not 0 <= eval_seed < 2**63:
         raise ValueError(f"--seed and --eval-seed must be in [0, 2**63), got {seed} and {eval_seed}")
+    check_device(device)
+    workers = default_workers(device) if workers is None else workers
     p = paths(dataset, seed, eval_seed, root, projector, recipe)
     cfg = cfg or preset(recipe or RECIPES[dataset])
     if not projector:
@@ -126,7 +129,7 @@ def reproduce(dataset: str, seed: int = 0, eval_seed: int = 0, threads: int | No
     else:   # a log without a checkpoint (a run killed before its first one) cannot resume: it restarts
         train(cfg, p["dataset"], p["checkpoint"], seed=seed, resume=p["checkpoint"].exists(),
               overwrite=not p["checkpoint"].exists(), progress=progress, snapshot_every=every,
-              threads=free_cores() if threads is None else threads)
+              threads=free_cores() if threads is None else threads, device=device)
 
     stage(3, f"protocol, eval seed {eval_seed} -> {p['result']}", n)
     if p["result"].exists():
@@ -136,8 +139,7 @@ def reproduce(dataset: str, seed: int = 0, eval_seed: int = 0, threads: int | No
         partial = p["result"].with_name(p["result"].name + ".partial.jsonl")
         # The recipe's plan setting (B, K, T, N), whatever the run stored when it trained.
         res = evaluate(p["checkpoint"], episodes=episodes, seed=eval_seed, partial=partial,
-                       workers=free_cores() if workers is None else workers, progress=progress,
-                       **asdict(cfg.plan))
+                       workers=workers, progress=progress, device=device, **asdict(cfg.plan))
         res["command"] = (f"python -m pad_mini.reproduce --dataset {dataset} --seed {seed} "
                           f"--eval-seed {eval_seed}" + ("" if projector else " --no-projector")
                           + (f" --preset {recipe}" if recipe else ""))
@@ -145,7 +147,7 @@ def reproduce(dataset: str, seed: int = 0, eval_seed: int = 0, threads: int | No
 
     if every:
         stage(4, f"success against training time on the curve set -> {p['curveset']}", n)
-        read_curve(p["checkpoint"], p["curveset"], workers=workers, progress=progress)
+        read_curve(p["checkpoint"], p["curveset"], workers=workers, progress=progress, device=device)
 
     stage(n, f"learning curve -> {p['curve']}", n)
     import matplotlib.pyplot as plt
@@ -173,6 +175,8 @@ def main(argv=None) -> int:
     ap.add_argument("--curve", type=int, nargs="?", const=-1, default=None, metavar="EVERY",
                     help="keep the weights every EVERY updates (default: a ninth of the run) and read each "
                          "on the curve set (5 tasks x 10 episodes, eval seed 2000; about 2-3 min a point)")
+    ap.add_argument("--device", default=None,
+                    help="where training and planning run: cpu, cuda or cuda:N (default: CUDA when present)")
     ap.add_argument("--ship", action="store_true",
                     help="then write the run as data/checkpoints/pad_cpu_cube-single-DATASET.pt (weights only)")
     args = ap.parse_args(argv)
@@ -190,7 +194,7 @@ def main(argv=None) -> int:
         if args.curve is not None and args.curve < 1 and args.curve != -1:
             raise ValueError(f"--curve EVERY must be a positive number of updates, got {args.curve}")
         reproduce(args.dataset, args.seed, args.eval_seed, args.threads, args.workers,
-                  projector=not args.no_projector, recipe=args.preset, curve=args.curve)
+                  projector=not args.no_projector, recipe=args.preset, curve=args.curve, device=args.device)
         if args.ship:
             ship(args.dataset, args.seed)
     except Interrupted as e:

@@ -6,8 +6,8 @@ For each preset, in one run (so the ratios hold on a shared machine):
 - the old path (every Transformer block over every token) against the new (the last block computes
   only the position the energy is read at), one thread;
 - samples/s of ``pad_mini.train.pad_loss`` + backward + AdamW step with 1 torch thread and with 2;
-- the same batch split over two processes with one thread each, gradients averaged with
-  ``torch.distributed`` (gloo), the way the paper preset would scale over GPUs with ``torchrun``;
+- the same batch split over two processes with one thread each, gradients averaged by
+  ``pad_mini.distributed.average_gradients`` over gloo, the path ``torchrun`` takes on GPUs;
 - the achieved FLOP/s (``torch.utils.flop_counter``) as a fraction of a 2048^3 matmul's FLOP/s
   measured in the same run, one thread;
 - with ``--profile``: torch.profiler's table of one step, sorted by self CPU time (where the double
@@ -18,10 +18,10 @@ import os
 import time
 
 import torch
-import torch.distributed as dist
 import torch.multiprocessing as tmp
 from torch.utils.flop_counter import FlopCounterMode
 
+from pad_mini import distributed as dist_mod
 from pad_mini.config import preset
 from pad_mini.model import PaD
 from pad_mini.normalize import Normalizer
@@ -114,26 +114,16 @@ def matmul_peak(n: int = 2048) -> float:
     return peak
 
 
-def average_grads(model) -> None:
-    """Average the gradients over the processes: one all-reduce of one flat buffer."""
-    grads = [p.grad for p in model.parameters() if p.grad is not None]
-    flat = torch.cat([g.flatten() for g in grads])
-    dist.all_reduce(flat)
-    flat /= dist.get_world_size()
-    for g, new in zip(grads, torch._utils._unflatten_dense_tensors(flat, grads)):
-        g.copy_(new)
-
-
 def _ddp_worker(rank: int, name: str, B: int, reps: int, port: int, out) -> None:
     os.environ.update(MASTER_ADDR="127.0.0.1", MASTER_PORT=str(port))
     torch.set_num_threads(1)
-    dist.init_process_group("gloo", rank=rank, world_size=2)
+    world = dist_mod.World(rank, 2, rank)
+    dist_mod.init(world, torch.device("cpu"))
     step = Step(preset(name), B // 2, seed=rank)
-    dist.barrier()
-    t = timeit(lambda: step(average_grads), reps)
+    t = timeit(lambda: step(lambda model: dist_mod.average_gradients(model.parameters(), world)), reps)
     if rank == 0:
         out.put(t)
-    dist.destroy_process_group()
+    dist_mod.close(world)
 
 
 def two_process_seconds(name: str, B: int, reps: int) -> float:
