@@ -370,7 +370,8 @@ def main(argv=None) -> int:
         check_device(args.device)
         res = evaluate(args.checkpoint, args.episodes, args.tasks, args.seed, args.video_dir, args.env,
                        args.envs, default_workers(args.device) if args.workers is None else args.workers,
-                       num_candidates=args.num_candidates, device=args.device, bf16=args.bf16, threads=args.threads, partial=partial, top_k=args.top_k,
+                       num_candidates=args.num_candidates, device=args.device, bf16=args.bf16,
+                       threads=args.threads, partial=partial, top_k=args.top_k,
                        refine_steps=args.refine_steps, replan_every=args.replan_every)
     except (FileNotFoundError, ValueError, TypeError) as e:
         print(f"error: {e}", file=sys.stderr)

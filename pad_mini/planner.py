@@ -26,7 +26,7 @@ class Plan:
     lam: torch.Tensor           # (E, B) every candidate's lambda
     energy: torch.Tensor        # (E, B) every candidate's final energy (Alg. 2, line 9)
     top_k: torch.Tensor         # (E, K) indices of the K lowest energies
-    latents: list               # T+1 tensors (E, B, H, D): before and after every refinement step (none unless recorded)
+    latents: list               # T+1 tensors (E, B, H, D) before and after every refinement step ([]: not recorded)
     z_past: torch.Tensor        # (E, P_max, D) the encoded past window
 
     def for_env(self, i: int) -> "Plan":

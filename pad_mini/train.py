@@ -342,8 +342,9 @@ class Trainer:
     # -- one update ----------------------------------------------------------------------
     def train_step(self, with_stats: bool = False) -> dict:
         """Alg. 1 on one batch of relabeled windows, then one step of g on the same latents.
-        Returns the log's values on a logging step (``with_stats``), else nothing: reading them
-        would wait for the device."""
+        Returns the log's values: on a logging step (``with_stats``) floats (the mean over the
+        processes of a data-parallel run), else this process's 0-dim tensors on the device, which
+        wait for it only if read."""
         tc = self.cfg.train
         phase, _ = tc.phase_at(self.step)                                 # this update's lr, weights, goals
         self.model.train()
@@ -375,7 +376,8 @@ class Trainer:
             ema_update(self.ema[1], self.idm, tc.ema_decay)
         self.step += 1
         if not with_stats:
-            return {}
+            return dict(stats, loss=loss.detach(), idm_loss=l_idm.detach(), grad_norm=gnorm,
+                        eta=self.model.eta.detach(), lr=lr)
         stats = dist_mod.mean_over_ranks(dict({k: float(v) for k, v in stats.items()}, loss=loss.item(),
                                               idm_loss=l_idm.item()), self.world, self.device)
         return dict(stats, grad_norm=float(gnorm), eta=self.model.eta.item(), lr=lr)

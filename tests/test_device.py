@@ -171,3 +171,19 @@ def test_precision_is_a_setting_checked_before_any_work(synthetic_dataset, tmp_p
     args = ["--dataset", str(synthetic_dataset), "--preset", "tiny", "--steps", "2", "--out", str(out)]
     assert main(args + ["--precision", "tf32", "--device", "cpu"]) == 2
     assert "tf32" in capsys.readouterr().err and not out.exists()
+
+
+def test_evaluation_workers_share_the_gpus_round_robin_and_a_bad_device_is_refused(tmp_path, capsys):
+    from pad_mini.evaluate import main as evaluate_main, worker_devices
+
+    assert worker_devices("cuda", 5, gpus=2) == ["cuda:0", "cuda:1", "cuda:0", "cuda:1", "cuda:0"]
+    assert worker_devices("cuda", 3, gpus=1) == ["cuda"] * 3
+    assert worker_devices("cuda:1", 2, gpus=4) == ["cuda:1"] * 2                 # a named GPU is every worker's
+    assert worker_devices("cpu", 2, gpus=4) == ["cpu", "cpu"]
+    out = tmp_path / "r.json"
+    for device, words in (("tpu9", "not a device torch knows"), ("cuda:7", "CUDA device(s)")):
+        if device == "cuda:7" and torch.cuda.device_count() > 7:
+            continue
+        assert evaluate_main(["--checkpoint", str(tmp_path / "none.pt"), "--out", str(out), "--device", device]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and words in err and not out.exists()

@@ -67,7 +67,7 @@ def main():
               f"({'exactly' if f1 * b2 == f2 * b1 else 'NOT'} linear in the batch)")
         total = per_sample * cfg.train.batch_size
         print(f"{a.preset}: {total / 1e12:.2f} TFLOP per update at batch {cfg.train.batch_size} "
-              f"(T = {cfg.train.refine_steps}); {cfg.train.steps:,} updates: {total * cfg.train.steps / 1e18:.1f} EFLOP")
+              f"(T = {cfg.train.refine_steps}); {cfg.train.steps:,} updates: {total * cfg.train.steps / 1e15:.0f} PFLOP")
         tr = Trainer(cfg, data, Path(tmp) / "p.pt", device="cpu")
         pc = cfg.plan if a.candidates is None else replace(cfg.plan, num_candidates=a.candidates)
         planner = Planner(tr.model.eval(), tr.idm.eval(), tr.norm, pc)
