@@ -60,10 +60,11 @@ def _sha(path: Path) -> str:
 
 
 def read_curve(out, result=None, episodes: int = CURVE_EPISODES, tasks=TASK_IDS, weights: str = "planning",
-               workers: int | None = None, progress: bool = True, final: bool = True, steps=None) -> dict:
+               workers: int | None = None, progress: bool = True, final: bool = True, steps=None,
+               device=None) -> dict:
     """Read every snapshot of the run ``out`` (only those of the updates in ``steps`` if given; with
     ``final``, the finished checkpoint too) on the curve set; write and return the curve (``result``,
-    default ``NAME-curve.json``)."""
+    default ``NAME-curve.json``). ``device``: where the planner runs (``pad_mini.evaluate.evaluate``)."""
     import torch
 
     from .checkpoint import load_raw
@@ -111,7 +112,7 @@ def read_curve(out, result=None, episodes: int = CURVE_EPISODES, tasks=TASK_IDS,
         t0 = time.time()
         partial = result.with_name(result.name + f".{sha}.partial.jsonl")
         res = evaluate(f, episodes=episodes, tasks=tasks, seed=CURVE_SEED, workers=workers, partial=partial,
-                       progress=progress)
+                       progress=progress, device=device)
         kind = "final" if f == out else torch.load(f, map_location="cpu", weights_only=False).get("weights")
         point = dict(snapshot=f.name, weights=kind,
                      step=res["train_step"], wall_time_s=res["train_wall_time_s"], checkpoint_sha256=sha,
