@@ -15,8 +15,8 @@ from .config import PaDConfig
 from .model import PaD, InverseDynamics
 from .normalize import Normalizer
 
-FORMAT = "pad_mini/2"
-READABLE = ("pad_mini/1", FORMAT)   # pad_mini/1: files written before the settings clean-up
+FORMAT = "pad_mini/3"
+READABLE = ("pad_mini/1", "pad_mini/2", FORMAT)   # 1-2: written before the schedule became phases only
 
 
 def default_device(device=None) -> torch.device:

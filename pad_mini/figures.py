@@ -77,7 +77,7 @@ def checkpoint_or_standin(path, dataset: str, load_pretrained: bool = True, step
     """
     from . import data
     from .checkpoint import load_raw
-    from .config import preset
+    from .config import one_phase, preset
     from .train import train
 
     path = Path(path)
@@ -93,7 +93,7 @@ def checkpoint_or_standin(path, dataset: str, load_pretrained: bool = True, step
     arrays, _ = data.generate(data.KINDS[dataset], episodes, seed, rows=rows)
     data.save_npz(work / f"{dataset}.npz", arrays)
     cfg = preset("tiny")
-    cfg = replace(cfg, train=replace(cfg.train, steps=steps))
+    cfg = replace(cfg, train=one_phase(cfg.train, steps=steps))
     out = work / f"standin_{kind_of(dataset)}.pt"
     train(cfg, work / f"{dataset}.npz", out, seed=seed)
     return out, True
@@ -142,14 +142,30 @@ def past_window(obs: np.ndarray, t: int, stride: int, max_past: int, first_row: 
     return obs[[t - k * stride for k in range(max_past - 1, -1, -1) if t - k * stride >= first_row]]
 
 
-def lambda_to_steps(lam, cfg) -> np.ndarray:
-    """lambda -> env steps to the goal in training (Sec. 4.3): G = G_lo + lambda (H - G_lo) latents of s steps."""
-    return cfg.stride * (cfg.goal_lo + np.asarray(lam) * (cfg.horizon - cfg.goal_lo))
+def _goal_range(cfg, phase) -> tuple:
+    """(s, G_lo, H) of a run's config in ``phase`` (default: its last, the one the model finished in)."""
+    from .relabel import goal_lo
+
+    mc = cfg.model
+    return mc.stride, goal_lo(mc, (phase or cfg.train.phases[-1]).goal_min), mc.horizon
 
 
-def steps_to_lambda(steps, cfg) -> np.ndarray:
+def lambda_to_steps(lam, cfg, phase=None) -> np.ndarray:
+    """lambda -> env steps to the goal as training drew it (Sec. 4.3): s (G_lo + lambda (H - G_lo)),
+    unrounded (``relabel.goal_position``), with G_lo of ``cfg`` (a ``PaDConfig``) in ``phase``
+    (default: its last phase, the one the model finished training in)."""
+    from .relabel import goal_position
+
+    s, lo, H = _goal_range(cfg, phase)
+    return s * goal_position(np.asarray(lam, dtype=float), lo, H)
+
+
+def steps_to_lambda(steps, cfg, phase=None) -> np.ndarray:
     """The inverse of ``lambda_to_steps`` (unclipped: outside [0, 1] is outside the trained range)."""
-    return (np.asarray(steps) / cfg.stride - cfg.goal_lo) / (cfg.horizon - cfg.goal_lo)
+    from .relabel import goal_lambda
+
+    s, lo, H = _goal_range(cfg, phase)
+    return goal_lambda(np.asarray(steps, dtype=float) / s, lo, H)
 
 
 def find_moving_segment(states: States, span: int, stride: int, max_past: int, settle: int = 4) -> dict:
@@ -252,7 +268,8 @@ def plot_refinement_pca(latents: list, z_past, chosen: int, top, pca: PCA2, z_da
 
 def plot_landscape(plan, cfg, env: int = 0, ax=None, title: str | None = None, lam_true=None, legend=True):
     """Paper Fig. 3 (right, bottom row): final energy against lambda for all B candidates of env ``env``
-    of a ``Plan``; the top-K circled, the chosen plan a star; top axis: lambda in env steps."""
+    of a ``Plan``; the top-K circled, the chosen plan a star; top axis: lambda in env steps as the run's
+    config ``cfg`` (a ``PaDConfig``) drew goals in its last phase (``lambda_to_steps``)."""
     ax = ax or plt.subplots(figsize=(5.5, 4))[1]
     lam, en = plan.lam[env].numpy(), plan.energy[env].numpy()
     top, ch = plan.top_k[env].numpy(), int(plan.chosen[env])
@@ -292,7 +309,8 @@ def landscape_sweep(planner, states: States, segment: dict, n_starts: int = 5):
 
 
 def plot_landscape_sweep(plan, cfg, steps_left):
-    """One landscape per start (fixed goal), then the top-K and chosen lambda against the steps left."""
+    """One landscape per start (fixed goal), then the top-K and chosen lambda against the steps left
+    (``cfg``: the run's ``PaDConfig``)."""
     E = len(steps_left)
     fig, axes = plt.subplots(1, E + 1, figsize=(3.9 * (E + 1), 4.2))
     for i, ax in enumerate(axes[:-1]):
@@ -367,7 +385,8 @@ def plot_decoded_plan(actions: np.ndarray, executed: int, stride: int, ax=None):
 
 def plot_lambda_over_episode(plan_steps, lam_chosen, length: int, cfg, success: bool, ax=None):
     """Paper Fig. 3 (left): the chosen lambda of each planning call against the env steps that remained
-    until the episode ended, beside the lambda that many steps would mean in training."""
+    until the episode ended, beside the lambda that many steps would mean in training (``cfg``: the
+    run's ``PaDConfig``, ``steps_to_lambda``)."""
     ax = ax or plt.subplots(figsize=(8, 4))[1]
     left = length - np.asarray(plan_steps)
     ax.plot(left, lam_chosen, "o-", c="tab:red", ms=4, lw=1.2, label="chosen λ at each planning call")
@@ -408,7 +427,8 @@ def lambda_vs_steps_left(result: dict) -> dict:
 
 
 def plot_lambda_vs_steps_left(stats: dict, cfg, ax=None, title: str = ""):
-    """The pooled pairs of ``lambda_vs_steps_left``, with the lambda that many steps would mean in training."""
+    """The pooled pairs of ``lambda_vs_steps_left``, with the lambda that many steps would mean in training
+    (``cfg``: the run's ``PaDConfig``, ``steps_to_lambda``)."""
     ax = ax or plt.subplots(figsize=(7, 4))[1]
     ax.scatter(stats["left"], stats["lam"], s=6, alpha=0.3, label="chosen λ at a planning call")
     dd = np.linspace(0, stats["left"].max(), 100)
@@ -521,7 +541,7 @@ def plot_training_curve(log_path, train_cfg, title: str = ""):
     ax_l.set(yscale="log", xlabel="update", ylabel=f"{last} (weighted as in training)", title=title)
     ax_r.plot(step, [r["lr"] for r in rows], lw=1.0)
     ax_r.set(yscale="log", xlabel="update", ylabel="learning rate", title="schedule (cosine per phase)")
-    for end in np.cumsum([ph.steps for ph in train_cfg.schedule()])[:-1]:
+    for end in np.cumsum([ph.steps for ph in train_cfg.phases])[:-1]:
         for ax in (ax_l, ax_r):
             ax.axvline(end, color="0.6", ls="--", lw=0.8)
     fig.tight_layout()
@@ -557,7 +577,7 @@ def record_episode(agent, env_name: str, task: int, seed: int, render_every: int
 def fig_rollout(data: Path, task: int | None = None, seed: int = 0):
     """One filmed episode of the play checkpoint: a strip of frames, and the lambda of each planning call."""
     from .agent import load_batch_agent
-    from .checkpoint import load_raw
+    from .checkpoint import config_of, load_raw
     from .evaluate import episode_seed
 
     path = data / "checkpoints" / "pad_cpu_cube-single-play.pt"
@@ -579,7 +599,7 @@ def fig_rollout(data: Path, task: int | None = None, seed: int = 0):
     strip.suptitle(f"PaD-play ({load_raw(path)['step']:,} updates; B = {pc.num_candidates}, T = {pc.refine_steps}), "
                    f"task {task}, goal left, scene right: {outcome}", fontsize=10)
     strip.tight_layout()
-    ax = plot_lambda_over_episode(ep["plan_steps"], ep["lam"], ep["length"], agent.planner.model.cfg, ep["success"])
+    ax = plot_lambda_over_episode(ep["plan_steps"], ep["lam"], ep["length"], config_of(load_raw(path)), ep["success"])
     ax.set_title(f"PaD-play, task {task} ({outcome}): the chosen λ of each planning call (paper Fig. 3, left)")
     lam = ax.figure
     return {"rollout_strip.png": strip, "lambda_over_episode.png": lam}, f"task {task}, {outcome}"

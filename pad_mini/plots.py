@@ -486,12 +486,10 @@ def plot_arccos(r, P, max_past: int):
 
 def window_indices(w, i: int, cfg) -> dict:
     """Absolute rows of window ``i`` of a ``Windows`` batch: current ``t``, ``past``, ``future``, ``goal``, ``G``."""
-    from .relabel import goal_index
-
     s, P_max, H = cfg.stride, cfg.max_past, cfg.horizon
     t, P = int(w.index[i]), int(w.past_len[i])
     past = t - np.minimum(np.arange(P_max - 1, -1, -1), P - 1) * s
-    G = int(goal_index(w.lam[i:i + 1], cfg.goal_lo, H)[0])
+    G = int(w.G[i])                                                  # drawn by the sampler (relabel.goal_index)
     return dict(t=t, P=P, past=past, future=t + np.arange(1, H + 1) * s, G=G, goal=t + G * s, lam=float(w.lam[i]))
 
 
@@ -503,7 +501,7 @@ def plot_relabeled_window(obs: np.ndarray, bounds: np.ndarray, w, i: int, cfg):
     """
     import torch
 
-    from .relabel import goal_index
+    from .relabel import goal_index, goal_lo
 
     ix = window_indices(w, i, cfg)
     a, b = bounds[int(np.searchsorted(bounds[:, 1], ix["t"], side="right"))]
@@ -512,11 +510,11 @@ def plot_relabeled_window(obs: np.ndarray, bounds: np.ndarray, w, i: int, cfg):
     now, past, fut, g = ix["t"] - a, ix["past"] - a, ix["future"] - a, ix["goal"] - a  # episode-relative rows
     fig, axes = plt.subplots(1, 3, figsize=(16, 4.6), gridspec_kw=dict(width_ratios=[0.8, 1.2, 1.3]))
 
-    lam = torch.linspace(0, 1, 201)
-    axes[0].plot(lam.numpy(), goal_index(lam, cfg.goal_lo, cfg.horizon).numpy(), "k")
+    lam, lo = torch.linspace(0, 1, 201), goal_lo(cfg)                 # the sampler's default range, [P_max, H]
+    axes[0].plot(lam.numpy(), goal_index(lam, lo, cfg.horizon).numpy(), "k")
     axes[0].plot(ix["lam"], ix["G"], "r*", ms=14, label=f"this window: lambda={ix['lam']:.2f}, G={ix['G']}")
     axes[0].set(xlabel="lambda (time-to-reach)", ylabel="goal index G (future latents ahead)",
-                title=f"G = round({cfg.goal_lo} + lambda (H - {cfg.goal_lo}))")
+                title=f"G = round({lo} + lambda (H - {lo}))")
     axes[0].legend(fontsize=8, loc="upper left")
 
     ax = axes[1]

@@ -10,7 +10,10 @@ A training window at current index t (inside one episode, never across its end):
 Our reading of the paper's "future index G in [P_max, H]": G counts future
 latents from the first planned one (G = 1 is state t+s), so lambda = 1 puts the
 goal on the last planned latent and lambda = 0 P_max latents ahead.
-``ModelConfig.goal_min`` lowers G_lo (a deviation; 1: a goal may lie one latent ahead).
+``Phase.goal_min`` lowers G_lo in a training phase (a deviation; 1: a goal may lie
+one latent ahead). ``goal_lo`` and ``goal_index`` are the one source of G: the
+sampler stores it in ``Windows.G``, the loss and the figures read it from there or
+from these functions.
 """
 from __future__ import annotations
 
@@ -38,9 +41,25 @@ def past_lengths(n: int, max_past: int, gen: torch.Generator) -> torch.Tensor:
     return (1 + torch.round(r * (max_past - 1))).long()
 
 
+def goal_lo(cfg: ModelConfig, goal_min: int | None = None) -> int:
+    """G's lower end, latents ahead: ``goal_min`` (a training phase's), else P_max (Sec. 4.3)."""
+    return cfg.max_past if goal_min is None else goal_min
+
+
+def goal_position(lam, lo: int, horizon: int):
+    """lambda in [0, 1] mapped linearly to [lo, H] latents ahead, before rounding (Sec. 4.3); a tensor
+    or an array. The figures' lambda <-> env-step axes use it unrounded."""
+    return lo + lam * (horizon - lo)
+
+
+def goal_lambda(G, lo: int, horizon: int):
+    """The inverse of ``goal_position``: the lambda of a goal G latents ahead (unclipped)."""
+    return (G - lo) / (horizon - lo)
+
+
 def goal_index(lam: torch.Tensor, lo: int, horizon: int) -> torch.Tensor:
-    """lambda in [0, 1] mapped linearly to G in [lo, H] (future latents ahead; lo = P_max in the paper)."""
-    return torch.round(lo + lam * (horizon - lo)).long()
+    """G = round(lo + lambda (H - lo)) in [lo, H], future latents ahead (G = 1: the first planned latent)."""
+    return torch.round(goal_position(lam, lo, horizon)).long()
 
 
 def mix_noise(z_clean: torch.Tensor, beta: torch.Tensor, eps: torch.Tensor) -> torch.Tensor:
@@ -67,6 +86,7 @@ class Windows:
     future: torch.Tensor    # (B, H, S)
     goal: torch.Tensor      # (B, S)
     lam: torch.Tensor       # (B,)
+    G: torch.Tensor         # (B,) the goal's index in latents ahead: goal = future[:, G - 1] (Sec. 4.3)
     actions: torch.Tensor   # (B, H, s, A): actions between consecutive latents (current, future...)
     past_len: torch.Tensor  # (B,) real past latents P
     index: torch.Tensor     # (B,) absolute row of the current state t
@@ -90,25 +110,25 @@ class WindowSampler:
         n_starts = torch.as_tensor(lengths[keep] - H * s, dtype=torch.float64)
         self.weights = n_starts / n_starts.sum()                         # episodes weighted by windows
 
-    def sample(self, batch: int, gen: torch.Generator, goal_lo: int | None = None) -> Windows:
-        """``goal_lo``: G's lower end for this batch (default: the model's ``goal_lo``)."""
+    def sample(self, batch: int, gen: torch.Generator, goal_min: int | None = None) -> Windows:
+        """``goal_min``: G's lower end for this batch (a phase's ``Phase.goal_min``; None: P_max)."""
         cfg = self.cfg
-        goal_lo = cfg.goal_lo if goal_lo is None else goal_lo
+        lo = goal_lo(cfg, goal_min)
         s, P_max, H = cfg.stride, cfg.max_past, cfg.horizon
         ep = torch.multinomial(self.weights, batch, replacement=True, generator=gen)   # (B,)
         a, b = self.bounds[ep, 0], self.bounds[ep, 1]                                  # (B,), (B,)
         P = past_lengths(batch, P_max, gen)                                            # (B,)
-        lo = a + (P - 1) * s                    # earliest t with P real past states
-        hi = b - 1 - H * s                      # latest t whose future stays in the episode
-        lo = torch.minimum(lo, hi)
-        t = lo + (torch.rand(batch, generator=gen) * (hi - lo + 1).double()).long().clamp_max(hi - lo)
+        first = a + (P - 1) * s                 # earliest t with P real past states
+        last = b - 1 - H * s                    # latest t whose future stays in the episode
+        first = torch.minimum(first, last)
+        t = first + (torch.rand(batch, generator=gen) * (last - first + 1).double()).long().clamp_max(last - first)
         k = torch.arange(P_max - 1, -1, -1)                                            # (P_max,)
         back = torch.minimum(k[None, :], (P - 1)[:, None])                             # edge padding
         past_idx = t[:, None] - back * s                                               # (B, P_max)
         fut_idx = t[:, None] + torch.arange(1, H + 1)[None, :] * s                     # (B, H)
         lam = torch.rand(batch, generator=gen)                                         # (B,)
-        G = goal_index(lam, goal_lo, H)                                                # (B,) in [G_lo, H]
+        G = goal_index(lam, lo, H)                                                     # (B,) in [G_lo, H]
         goal_idx = t + G * s                                                           # (B,)
         act_idx = t[:, None, None] + (torch.arange(H)[:, None] * s + torch.arange(s)[None, :])[None]  # (B, H, s)
         return Windows(past=self.obs[past_idx], future=self.obs[fut_idx], goal=self.obs[goal_idx],
-                       lam=lam, actions=self.act[act_idx], past_len=P, index=t)
+                       lam=lam, G=G, actions=self.act[act_idx], past_len=P, index=t)

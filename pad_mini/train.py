@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import signal
 import sys
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import torch
@@ -23,13 +24,13 @@ import torch.nn.functional as F
 
 from . import data as data_mod
 from .checkpoint import FORMAT, config_of, default_device, load_raw, save_atomic
-from .config import PaDConfig, preset
+from .config import PaDConfig, Phase, one_phase, preset
 from .cores import free_cores
 from .curve import snapshot_dir
 from .model import PaD, InverseDynamics
 from .normalize import Normalizer
 from .refine import refine
-from .relabel import WindowSampler, Windows, corrupt, goal_index
+from .relabel import WindowSampler, Windows, corrupt
 
 
 def encode_windows(model: PaD, norm: Normalizer, w: Windows, device):
@@ -44,43 +45,59 @@ def latent_loss(z, z_clean, first_weight: float = 1.0, goal_weight: float = 1.0,
     """Smooth-L1 between a trajectory (B, H, D) and z_clean (Alg. 1 line 12), as a weighted mean over
     positions, so w = 1 everywhere is the paper's plain mean. cpu-preset options: ``first_weight``
     weighs the first future latent (the transition executed) w times each other one; ``goal_weight``
-    weighs, in each window, the latent of its hindsight goal (0-based position ``goal_pos`` (B,))."""
+    weighs, in each window, the latent of its hindsight goal (0-based position ``goal_pos`` (B,)).
+    Where a window's goal is its first latent, that latent weighs ``first_weight * goal_weight``."""
     if first_weight == 1.0 and goal_weight == 1.0:
         return F.smooth_l1_loss(z, z_clean)
     per = F.smooth_l1_loss(z, z_clean, reduction="none").mean(dim=2)   # (B, H)
     weights = torch.ones_like(per)                                      # (B, H)
-    weights[:, 0] = first_weight
+    weights[:, 0] *= first_weight
     if goal_weight != 1.0:
-        weights[torch.arange(per.shape[0]), goal_pos] = goal_weight      # the goal's latent, per window
+        weights[torch.arange(per.shape[0]), goal_pos] *= goal_weight    # the goal's latent, per window
     return (weights * per).sum() / weights.sum()
 
 
-def pad_loss(model: PaD, norm: Normalizer, w: Windows, gen: torch.Generator, steps: int, device,
-             with_stats: bool = False, first_weight: float = 1.0, goal_weight: float = 1.0,
-             goal_lo: int | None = None):
-    """Alg. 1: corrupt, refine T steps (second order), sum of smooth-L1 to z_clean.
+@dataclass
+class PadLoss:
+    """Alg. 1 on one batch: the loss, its part after each refinement step, and the latents it used."""
 
-    ``goal_lo``: the G_lo the windows were drawn with (default: the model's). Returns
-    ``(loss, stats, z_past, z_clean)``; ``stats`` holds per-step losses (and, with
-    ``with_stats``, the energy gap E(z^T) - E(z_clean) and the identity loss).
-    """
-    z_past, z_clean, goal, lam = encode_windows(model, norm, w, device)
+    loss: torch.Tensor      # () sum over the T steps (Alg. 1 line 12), with the graph to theta
+    per_step: list          # T tensors (): the smooth-L1 of z^1 ... z^T against z_clean
+    z0: torch.Tensor        # (B, H, D) the corrupted start (Alg. 1 line 6)
+    z_final: torch.Tensor   # (B, H, D) z^T
+    z_past: torch.Tensor    # (B, P_max, D) f(s_past), with its graph
+    z_clean: torch.Tensor   # (B, H, D) sg(f(s_future))
+    goal: torch.Tensor      # (B, S) normalised
+    lam: torch.Tensor       # (B,)
+
+
+def pad_loss(model: PaD, norm: Normalizer, w: Windows, gen: torch.Generator, steps: int,
+             phase: Phase | None = None) -> PadLoss:
+    """Alg. 1: encode, corrupt, refine T steps (second order), sum of smooth-L1 to z_clean.
+
+    ``phase``: the loss weights in force (``Phase.first_weight``, ``.goal_weight``; None: 1 and 1,
+    the paper's plain mean); the goal's latent is the one the sampler drew (``Windows.G``)."""
+    device = next(model.parameters()).device
+    z_past, z_clean, goal, lam = encode_windows(model, norm, w, device)  # Alg. 1 lines 2-3
     z0, _ = corrupt(z_clean, gen)                                       # Alg. 1 lines 4-6
     ref = refine(model, z0, z_past, goal, lam, steps, create_graph=True)  # Alg. 1 lines 8-14
-    mc = model.cfg
-    lo = mc.goal_lo if goal_lo is None else goal_lo
-    goal_pos = (goal_index(lam, lo, mc.horizon) - 1).clamp(0, mc.horizon - 1)   # (B,) G - 1, Sec. 4.3
-    step_losses = [latent_loss(z, z_clean, first_weight, goal_weight, goal_pos)
-                   for z in ref.latents[1:]]                            # Alg. 1 line 12
-    loss = torch.stack(step_losses).sum()
-    stats = {f"loss_step{t + 1}": l.item() for t, l in enumerate(step_losses)}
-    if with_stats:
-        with torch.no_grad():
-            e_ref = model.energy(ref.latents[-1].detach(), z_past, goal, lam)
-            e_clean = model.energy(z_clean, z_past, goal, lam)
-            stats["energy_gap"] = (e_ref - e_clean).mean().item()     # E(z^T) - E(z_clean); unconstrained sign
-            stats["loss_identity"] = F.smooth_l1_loss(z0, z_clean).item()  # returning z0 unchanged
-    return loss, stats, z_past.detach(), z_clean
+    fw, gw = (1.0, 1.0) if phase is None else (phase.first_weight, phase.goal_weight)
+    goal_pos = (w.G - 1).to(z0.device)                                  # (B,) 0-based position of G
+    per_step = [latent_loss(z, z_clean, fw, gw, goal_pos) for z in ref.latents[1:]]  # Alg. 1 line 12
+    return PadLoss(torch.stack(per_step).sum(), per_step, z0, ref.latents[-1], z_past, z_clean, goal, lam)
+
+
+@torch.no_grad()
+def loss_stats(model: PaD, out: PadLoss) -> dict:
+    """What a log row shows of one ``pad_loss``: each step's loss, the energy gap E(z^T) - E(z_clean)
+    (its sign is unconstrained) and the loss of returning z^0 unchanged (no refinement)."""
+    stats = {f"loss_step{t + 1}": l.item() for t, l in enumerate(out.per_step)}
+    z_past = out.z_past.detach()
+    e_ref = model.energy(out.z_final.detach(), z_past, out.goal, out.lam)   # (B,)
+    e_clean = model.energy(out.z_clean, z_past, out.goal, out.lam)          # (B,)
+    stats["energy_gap"] = (e_ref - e_clean).mean().item()
+    stats["loss_identity"] = F.smooth_l1_loss(out.z0, out.z_clean).item()
+    return stats
 
 
 def idm_loss(idm: InverseDynamics, z_past, z_clean, actions):
@@ -104,14 +121,19 @@ def idm_refined_loss(model: PaD, idm: InverseDynamics, z_past, goal, lam, action
 
 
 def make_optimizers(model: PaD, idm: InverseDynamics, cfg: PaDConfig):
-    """AdamW; eta, biases and norm gains in a group without weight decay (App. B). The learning rate
-    is set before every update from ``TrainConfig.lr_at`` (cosine per phase)."""
+    """AdamW on f, E, p and eta (App. B) with ``TrainConfig.weight_decay``; with ``decay_exempt`` (the cpu
+    presets, not App. B) eta, biases, norm gains and E's positional table sit in a group without decay.
+    The learning rate is set before every update from ``TrainConfig.lr_at`` (cosine per phase). g: Adam."""
+    tc = cfg.train
     decay, no_decay = [], []
     for name, p in model.named_parameters():
-        (decay if p.ndim >= 2 and name != "energy.pos" else no_decay).append(p)
-    opt = torch.optim.AdamW([{"params": decay, "weight_decay": cfg.train.weight_decay},
-                             {"params": no_decay, "weight_decay": 0.0}], lr=cfg.train.lr)
-    return opt, torch.optim.Adam(idm.parameters(), lr=cfg.train.idm_lr)
+        exempt = tc.decay_exempt and (p.ndim < 2 or name == "energy.pos")
+        (no_decay if exempt else decay).append(p)
+    groups = [{"params": decay, "weight_decay": tc.weight_decay}]
+    if no_decay:
+        groups.append({"params": no_decay, "weight_decay": 0.0})
+    opt = torch.optim.AdamW(groups, lr=tc.phases[0].lr)
+    return opt, torch.optim.Adam(idm.parameters(), lr=tc.idm_lr)
 
 
 def ema_of(module: torch.nn.Module, decay: float) -> torch.optim.swa_utils.AveragedModel:
@@ -243,21 +265,22 @@ class Trainer:
         where = (f"at step {self.step + 1}; the last good checkpoint is {self.out} (step <= {self.step})"
                  if self.out.exists() else f"at step {self.step + 1}, before the first checkpoint")
         try:
-            loss, stats, z_past, z_clean = pad_loss(self.model, self.norm, w, self.gen, tc.refine_steps,
-                                                    self.device, with_stats, phase.first_weight,
-                                                    phase.goal_weight, phase.goal_min)
+            out = pad_loss(self.model, self.norm, w, self.gen, tc.refine_steps, phase)
         except FloatingPointError as e:  # a non-finite inner gradient (refine_step)
             raise FloatingPointError(f"{e} {where}") from None
+        loss = out.loss
         if not torch.isfinite(loss):
             raise FloatingPointError(f"non-finite loss {loss.item()} {where}")
+        stats = loss_stats(self.model, out) if with_stats else {}
         self.opt.zero_grad(set_to_none=True)
         loss.backward()
-        gnorm = torch.nn.utils.clip_grad_norm_(self.model.parameters(), tc.grad_clip)
+        max_norm = math.inf if tc.grad_clip is None else tc.grad_clip      # inf: the norm, unclipped
+        gnorm = torch.nn.utils.clip_grad_norm_(self.model.parameters(), max_norm)
         lr = tc.lr_at(self.step)
         for group in self.opt.param_groups:
             group["lr"] = lr
         self.opt.step()
-        l_idm = idm_loss(self.idm, z_past, z_clean, w.actions.to(self.device))   # Sec. 4.5
+        l_idm = idm_loss(self.idm, out.z_past, out.z_clean, w.actions.to(self.device))   # Sec. 4.5
         self.idm_opt.zero_grad(set_to_none=True)
         l_idm.backward()
         self.idm_opt.step()
@@ -472,16 +495,16 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     try:
         cfg = preset(args.preset)
-        over = {k: v for k, v in dict(steps=args.steps, batch_size=args.batch_size, lr=args.lr, lr_min=args.lr_min,
-                                      refine_steps=args.refine_steps, ema_decay=args.ema_decay).items()
-                if v is not None}
-        if cfg.train.phases and {"steps", "lr", "lr_min"} & set(over):
+        phase = {k: v for k, v in dict(steps=args.steps, lr=args.lr, lr_min=args.lr_min).items() if v is not None}
+        if phase and len(cfg.train.phases) > 1:
             raise ValueError(f"preset {cfg.name!r} trains in {len(cfg.train.phases)} phases of its own "
                              f"({cfg.train.steps} updates): --steps, --lr and --lr-min set single-phase runs; "
                              "stop it early with --stop-at N")
         if args.lr is not None and args.lr_min is None:
-            over["lr_min"] = min(cfg.train.lr_min, args.lr)
-        cfg = replace(cfg, train=replace(cfg.train, **over))
+            phase["lr_min"] = min(cfg.train.phases[0].lr_min, args.lr)
+        over = {k: v for k, v in dict(batch_size=args.batch_size, refine_steps=args.refine_steps,
+                                      ema_decay=args.ema_decay).items() if v is not None}
+        cfg = replace(cfg, train=replace(one_phase(cfg.train, **phase) if phase else cfg.train, **over))
         if args.refine_steps is not None:  # Sec. 5: the same T at inference
             cfg = replace(cfg, plan=replace(cfg.plan, refine_steps=args.refine_steps))
         if args.no_projector:

@@ -5,7 +5,7 @@ from dataclasses import replace
 
 import pytest
 
-from pad_mini.config import preset
+from pad_mini.config import one_phase, preset
 
 
 @pytest.fixture(scope="session")
@@ -25,7 +25,7 @@ def tiny_checkpoint(small_dataset, tmp_path_factory):
     from pad_mini.train import train
 
     cfg = preset("tiny")
-    cfg = replace(cfg, train=replace(cfg.train, steps=300))
+    cfg = replace(cfg, train=one_phase(cfg.train, steps=300))
     out = tmp_path_factory.mktemp("ckpt") / "tiny.pt"
     tr = train(cfg, small_dataset, out, seed=0, progress=False)
     return out, tr

@@ -11,7 +11,7 @@ import numpy as np
 import pad_mini
 assert Path(pad_mini.__file__).resolve().parent == Path.cwd().resolve() / "pad_mini", pad_mini.__file__
 from pad_mini import Agent
-from pad_mini.config import preset
+from pad_mini.config import one_phase, preset
 from pad_mini.data import generate, save_npz
 from pad_mini.envs import make_eval_env
 from pad_mini.train import train
@@ -19,7 +19,7 @@ from pad_mini.train import train
 arrays, _ = generate("play", episodes=2, seed=0, rows=60, progress=False)
 save_npz(Path("cube-single-play-v0.npz"), arrays)
 cfg = preset("tiny")
-cfg = replace(cfg, train=replace(cfg.train, steps=5, log_every=5, idm_final_steps=2))
+cfg = replace(cfg, train=replace(one_phase(cfg.train, steps=5), log_every=5, idm_final_steps=2))
 train(cfg, "cube-single-play-v0.npz", "tiny.pt", progress=False)
 agent = Agent.from_checkpoint("tiny.pt", num_candidates=8)
 env = make_eval_env("cube-single-play-v0")

@@ -9,11 +9,11 @@ from pad_mini.config import preset
 
 
 def test_lambda_and_steps_are_inverse():
-    cfg = preset("cpu-play").model
-    lam = np.linspace(0, 1, 11)
+    cfg = preset("cpu-play")
+    mc, lam = cfg.model, np.linspace(0, 1, 11)
     np.testing.assert_allclose(fg.steps_to_lambda(fg.lambda_to_steps(lam, cfg), cfg), lam)
-    assert fg.lambda_to_steps(0, cfg) == cfg.stride * cfg.goal_lo                  # Sec. 4.3: G = G_lo at lambda 0
-    assert fg.lambda_to_steps(1, cfg) == cfg.stride * cfg.horizon
+    assert fg.lambda_to_steps(0, cfg) == mc.stride * mc.max_past                   # Sec. 4.3: G = P_max at lambda 0
+    assert fg.lambda_to_steps(1, cfg) == mc.stride * mc.horizon
 
 
 def test_wilson_interval_holds_the_rate():

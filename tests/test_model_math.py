@@ -8,7 +8,7 @@ import torch
 import pad_mini.planner
 import pad_mini.refine
 import pad_mini.train
-from pad_mini.config import preset
+from pad_mini.config import Phase, one_phase, preset
 from pad_mini.model import PaD
 from pad_mini.refine import refine, refine_step
 
@@ -49,7 +49,7 @@ def test_noisy_recipe_widens_the_play_architecture_and_nothing_else(small_datase
     same = ("horizon", "max_past", "stride", "n_blocks", "n_heads", "goal_dims", "mlp_ratio")
     assert all(getattr(noisy.model, k) == getattr(play.model, k) for k in same)
     assert noisy.plan == play.plan and noisy.train.batch_size == play.train.batch_size
-    short = replace(noisy.train, phases=(), batch_size=4, steps=2, log_every=1)
+    short = replace(noisy.train, phases=(Phase(2, 1e-3, 1e-4),), batch_size=4, log_every=1)
     tr = Trainer(replace(noisy, train=short), small_dataset, tmp_path / "wide.pt")
     assert math.isfinite(tr.train_step()["loss"])
 
@@ -183,7 +183,7 @@ def test_paper_preset_trains_a_few_steps_on_cpu(small_dataset, tmp_path):
     from pad_mini.train import Trainer
 
     cfg = preset("paper")
-    cfg = replace(cfg, train=replace(cfg.train, batch_size=2, steps=2, log_every=1))
+    cfg = replace(cfg, train=replace(one_phase(cfg.train, steps=2), batch_size=2, log_every=1))
     tr = Trainer(cfg, small_dataset, tmp_path / "paper.pt")
     s1, s2 = tr.train_step(), tr.train_step(with_stats=True)
     assert all(math.isfinite(s[k]) for s in (s1, s2) for k in ("loss", "idm_loss", "eta"))

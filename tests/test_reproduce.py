@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from pad_mini.checkpoint import config_of, load_models, load_raw
-from pad_mini.config import Phase, preset
+from pad_mini.config import Phase, one_phase, preset
 from pad_mini.data import fingerprint, load
 from pad_mini.reproduce import RECIPES, main, paths, reproduce, ship
 
@@ -32,7 +32,7 @@ def data_root(small_dataset, tmp_path):
 def test_four_stages_run_then_resume_without_redoing_finished_work(small_dataset, tmp_path, capsys):
     root = data_root(small_dataset, tmp_path)
     tiny = preset("tiny")
-    cfg = replace(tiny, train=replace(tiny.train, steps=60, idm_final_steps=20, log_every=10,
+    cfg = replace(tiny, train=replace(tiny.train, idm_final_steps=20, log_every=10,
                                       phases=(Phase(40, 1e-3, 1e-4), Phase(20, 2e-4, 2e-5, first_weight=4.0))),
                   plan=replace(tiny.plan, num_candidates=8, replan_every=8))
     kw = dict(root=root, episodes=1, threads=1, workers=1, progress=False, cfg=cfg)
@@ -70,7 +70,7 @@ def test_an_unfinished_run_is_not_shipped(small_dataset, tmp_path):
     root = data_root(small_dataset, tmp_path)
     from pad_mini.train import train
     tiny = preset("tiny")
-    train(replace(tiny, train=replace(tiny.train, steps=20, idm_final_steps=5)), root / "datasets" / "cube-single-play-v0.npz",
+    train(replace(tiny, train=replace(one_phase(tiny.train, steps=20), idm_final_steps=5)), root / "datasets" / "cube-single-play-v0.npz",
           paths("play", 0, 0, root)["checkpoint"], seed=0, progress=False, stop_at=10)
     with pytest.raises(ValueError, match="is not finished"):
         ship("play", root=root)

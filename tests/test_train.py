@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from pad_mini.checkpoint import config_of, load_models, load_raw
-from pad_mini.config import Phase, preset
+from pad_mini.config import Phase, one_phase, preset
 from pad_mini.refine import refine
 from pad_mini.relabel import corrupt
 from pad_mini.train import encode_windows, main, train
@@ -60,7 +60,7 @@ def test_resume_gives_the_same_losses(small_dataset, tmp_path):
     changed in between is stored (it does not change training)."""
     cfg = preset("tiny")
     phases = (Phase(15, 1e-3, 1e-4), Phase(25, 5e-4, 5e-5, first_weight=4.0, goal_weight=3.0, goal_min=1))
-    cfg = replace(cfg, train=replace(cfg.train, steps=40, log_every=5, idm_final_steps=10, phases=phases))
+    cfg = replace(cfg, train=replace(cfg.train, log_every=5, idm_final_steps=10, phases=phases))
     a = train(cfg, small_dataset, tmp_path / "a.pt", progress=False)
     train(cfg, small_dataset, tmp_path / "b.pt", progress=False, stop_at=20)   # interrupted...
     replanned = replace(cfg, plan=replace(cfg.plan, refine_steps=3))
@@ -88,13 +88,10 @@ def test_phases_set_the_schedule_the_weights_and_the_goal_range():
         assert cfg.lr_at(int(s0) + ph.steps // 2) == pytest.approx((ph.lr + ph.lr_min) / 2)
         assert cfg.phase_at(int(s0))[0] is ph
     assert cfg.steps == 36_000 and cfg.phase_at(35_999)[0].goal_min == 1
-    single = preset("paper").train
-    assert single.schedule() == (Phase(200_000, 3e-4, 3e-5),)                # App. B: one cosine
-    with pytest.raises(ValueError, match="differs from its phases"):
-        replace(cfg, steps=100)
+    assert preset("paper").train.phases == (Phase(200_000, 3e-4, 3e-5),)     # App. B: one cosine
     with pytest.raises(ValueError, match="beyond the horizon"):
         c = preset("tiny")
-        replace(c, train=replace(c.train, steps=5, phases=(Phase(5, 1e-3, 1e-4, goal_min=99),)))
+        replace(c, train=replace(c.train, phases=(Phase(5, 1e-3, 1e-4, goal_min=99),)))
 
 
 def test_sampler_draws_goals_from_the_phase_goal_range(small_dataset):
@@ -105,10 +102,10 @@ def test_sampler_draws_goals_from_the_phase_goal_range(small_dataset):
     ds = data_mod.load(small_dataset)
     sampler = WindowSampler(ds["observations"], ds["actions"], data_mod.episode_bounds(ds), cfg)
     gen = torch.Generator().manual_seed(0)
-    for lo in (1, cfg.goal_lo):
-        w = sampler.sample(2000, gen, lo)
+    for goal_min, lo in ((1, 1), (None, cfg.max_past)):
+        w = sampler.sample(2000, gen, goal_min)
         G = goal_index(w.lam, lo, cfg.horizon)                                  # (B,) latents ahead
-        assert int(G.min()) == lo and int(G.max()) == cfg.horizon
+        assert torch.equal(w.G, G) and int(G.min()) == lo and int(G.max()) == cfg.horizon
         assert torch.equal(w.goal, torch.as_tensor(ds["observations"])[w.index + G * cfg.stride])
 
 
@@ -126,7 +123,7 @@ def test_nan_loss_stops_with_the_step_and_keeps_the_checkpoint(small_dataset, tm
     from pad_mini.train import Trainer
 
     cfg = preset("tiny")
-    cfg = replace(cfg, train=replace(cfg.train, steps=10))
+    cfg = replace(cfg, train=one_phase(cfg.train, steps=10))
     tr = Trainer(cfg, small_dataset, tmp_path / "n.pt")
     tr.run(stop_at=5, progress=False)
     before = (tmp_path / "n.pt").read_bytes()
@@ -150,8 +147,8 @@ def test_first_weight_weighs_the_first_future_latent(capsys):
     assert torch.allclose(latent_loss(z, z_clean, first_weight=1.0 + 1e-12), plain)
     per_pos_first = 0.5 * 0.5 ** 2                                           # smooth-L1 below beta=1
     assert torch.allclose(latent_loss(z, z_clean, first_weight=5.0), torch.tensor(5 * per_pos_first / 8))
-    with pytest.raises(ValueError, match="first_weight must be positive"):
-        replace(preset("tiny").train, first_weight=0.0)
+    with pytest.raises(ValueError, match="loss weights must be positive"):
+        Phase(10, 1e-3, 1e-4, first_weight=0.0)
 
 
 
@@ -181,10 +178,11 @@ def test_goal_weight_weighs_each_windows_goal_latent(small_dataset, capsys):
     ds = data_mod.load(small_dataset)
     sampler = WindowSampler(ds["observations"], ds["actions"], data_mod.episode_bounds(ds), cfg.model)
     w = sampler.sample(64, torch.Generator().manual_seed(0))
-    pos = goal_index(w.lam, cfg.model.goal_lo, cfg.model.horizon) - 1        # (B,) as pad_loss computes it
+    pos = w.G - 1                                                            # (B,) as pad_loss reads it
+    assert torch.equal(pos + 1, goal_index(w.lam, cfg.model.max_past, cfg.model.horizon))
     assert torch.equal(w.future[torch.arange(64), pos], w.goal)
-    with pytest.raises(ValueError, match="goal_weight must be positive"):
-        replace(preset("tiny").train, goal_weight=-1.0)
+    with pytest.raises(ValueError, match="loss weights must be positive"):
+        Phase(10, 1e-3, 1e-4, goal_weight=-1.0)
 
 
 
@@ -212,22 +210,15 @@ def test_resume_refuses_other_settings_a_weights_only_file_and_another_split(tin
     assert "weights only" in capsys.readouterr().err
 
 
-def test_a_checkpoint_from_before_the_clean_up_loads_or_names_its_unknown_field(tiny_checkpoint, tmp_path):
-    """Files of format pad_mini/1 carry settings this version removed: at their only value they load
-    (the shipped files do); another value fails, naming the field and the format that wrote it."""
+def test_a_checkpoint_with_a_setting_this_version_lacks_fails_naming_it(tiny_checkpoint, tmp_path):
+    """A file carrying a setting this version does not know (one removed since) fails to load,
+    naming the field and the format that wrote it."""
     src, _ = tiny_checkpoint
     ck = load_raw(src)
-    ck["format"] = "pad_mini/1"
-    ck["config"]["model"]["idm_gap"] = 1
-    ck["config"]["plan"].update(act_steps=0, warm_start=0, lambda_scale=1.0)
-    ck["config"]["train"].update(idm_loss="l1", snapshot_every=2000)
+    ck["config"]["plan"]["warm_start"] = 8
     old = tmp_path / "old.pt"
     torch.save(ck, old)
-    cfg, *_ = load_models(old)
-    assert cfg.plan == load_models(src)[0].plan
-    ck["config"]["plan"]["warm_start"] = 8
-    torch.save(ck, old)
-    with pytest.raises(ValueError, match=r"PlanConfig.warm_start = 8 is unknown .* format pad_mini/1"):
+    with pytest.raises(ValueError, match=r"PlanConfig.warm_start = 8 is unknown .* format pad_mini/3"):
         load_models(old)
 
 
@@ -237,7 +228,7 @@ def _rows(path):
 
 def _ema_cfg(steps=40):
     cfg = preset("tiny")
-    return replace(cfg, train=replace(cfg.train, steps=steps, log_every=5, idm_final_steps=10, ema_decay=0.9))
+    return replace(cfg, train=replace(one_phase(cfg.train, steps=steps), log_every=5, idm_final_steps=10, ema_decay=0.9))
 
 
 def test_ema_plans_and_ships_and_resumes_exactly(small_dataset, tmp_path):

@@ -25,7 +25,7 @@ from torch.utils.flop_counter import FlopCounterMode
 from pad_mini.config import preset
 from pad_mini.model import PaD
 from pad_mini.normalize import Normalizer
-from pad_mini.relabel import Windows
+from pad_mini.relabel import Windows, goal_index
 from pad_mini.train import pad_loss
 
 
@@ -65,9 +65,9 @@ def use_full_energy(model) -> None:
 
 def fake_windows(cfg, B: int, seed: int = 0) -> Windows:
     m, g = cfg.model, torch.Generator().manual_seed(seed)
-    return Windows(past=torch.randn(B, m.max_past, m.obs_dim, generator=g),
-                   future=torch.randn(B, m.horizon, m.obs_dim, generator=g),
-                   goal=torch.randn(B, m.obs_dim, generator=g), lam=torch.rand(B, generator=g),
+    past, future = torch.randn(B, m.max_past, m.obs_dim, generator=g), torch.randn(B, m.horizon, m.obs_dim, generator=g)
+    goal, lam = torch.randn(B, m.obs_dim, generator=g), torch.rand(B, generator=g)
+    return Windows(past=past, future=future, goal=goal, lam=lam, G=goal_index(lam, m.max_past, m.horizon),
                    actions=torch.zeros(B, m.horizon, m.stride, m.action_dim), past_len=torch.ones(B),
                    index=torch.zeros(B))
 
@@ -86,14 +86,13 @@ class Step:
 
     def __call__(self, reduce=None):
         tc = self.cfg.train
-        ph = tc.schedule()[-1]                          # the recipe's last phase: its loss weights
-        loss, *_ = pad_loss(self.model, self.norm, self.w, self.gen, tc.refine_steps, "cpu",
-                            first_weight=ph.first_weight, goal_weight=ph.goal_weight)
+        loss = pad_loss(self.model, self.norm, self.w, self.gen, tc.refine_steps,
+                        tc.phases[-1]).loss                 # the recipe's last phase: its loss weights
         self.opt.zero_grad(set_to_none=True)
         loss.backward()
         if reduce is not None:
             reduce(self.model)
-        torch.nn.utils.clip_grad_norm_(self.model.parameters(), tc.grad_clip)
+        torch.nn.utils.clip_grad_norm_(self.model.parameters(), tc.grad_clip or float("inf"))
         self.opt.step()
 
 
