@@ -69,7 +69,8 @@ class Phase:
     goal_min: int | None = None       # G's lower end, latents ahead (None: P_max, the paper's G in [P_max, H])
 
     def __post_init__(self):
-        _check(self.steps >= 1, f"a phase needs at least one update, got steps={self.steps!r}")
+        _check(self.steps >= 1, f"a phase's steps must be a positive integer (updates), got {self.steps!r}")
+        _check(self.lr > 0, f"a phase's lr must be positive, got {self.lr!r}")
         _check(0 <= self.lr_min <= self.lr, f"a phase's lr_min must be in [0, lr={self.lr:g}], got {self.lr_min!r}")
         _check(self.first_weight > 0 and self.goal_weight > 0,
                f"a phase's loss weights must be positive, got {self.first_weight!r}, {self.goal_weight!r}")
