@@ -283,6 +283,11 @@ def main(argv=None) -> int:
     g.add_argument("--dataset", required=True, choices=sorted(KINDS))
     g.add_argument("--episodes", type=int, default=1000, help="training episodes (validation: episodes // 10)")
     g.add_argument("--seed", type=int, default=0)
+    g.add_argument("--first-episode", type=int, default=0,
+                   help="index of the first episode (episode i is seeded derive_seed(seed, i)); "
+                        "data/held_out/ starts at 1000000, beyond any training file's episodes")
+    g.add_argument("--val-episodes", type=int, default=None,
+                   help="episodes of the validation split after the training ones (default episodes // 10; 0: none)")
     g.add_argument("--out", required=True, type=Path)
     g.add_argument("--workers", type=int, default=1)
     g.add_argument("--rows", type=int, default=EPISODE_ROWS, help="rows per episode (OGBench: 1001)")
@@ -302,20 +307,22 @@ def main(argv=None) -> int:
         return 0
 
     out, val = args.out, val_path(args.out)
-    for p in (out, val):
-        if p.exists() and not args.force:
-            print(f"error: {p} exists; pass --force to overwrite it", file=sys.stderr)
-            return 2
     kind = KINDS[args.dataset]
-    for flag, value, low in (("--episodes", args.episodes, 1), ("--workers", args.workers, 1), ("--rows", args.rows, 2)):
+    n_val = args.episodes // 10 if args.val_episodes is None else args.val_episodes
+    for flag, value, low in (("--episodes", args.episodes, 1), ("--workers", args.workers, 1), ("--rows", args.rows, 2),
+                             ("--first-episode", args.first_episode, 0), ("--val-episodes", n_val, 0)):
         if value < low:
             print(f"error: {flag} must be at least {low}, got {value}", file=sys.stderr)
             return 2
+    for p in (out, val) if n_val else (out,):
+        if p.exists() and not args.force:
+            print(f"error: {p} exists; pass --force to overwrite it", file=sys.stderr)
+            return 2
     t0 = time.time()
-    n_val = args.episodes // 10
-    valid, st_val = (generate(kind, n_val, args.seed, args.episodes, args.workers, args.rows)
+    first = args.first_episode
+    valid, st_val = (generate(kind, n_val, args.seed, first + args.episodes, args.workers, args.rows)
                      if n_val else (None, None))
-    train, st = generate(kind, args.episodes, args.seed, 0, args.workers, args.rows)
+    train, st = generate(kind, args.episodes, args.seed, first, args.workers, args.rows)
     save_npz(out, train, args.force)
     if valid is not None:
         save_npz(val, valid, args.force)

@@ -111,3 +111,16 @@ def test_generator_workers_run_one_blas_thread_each(monkeypatch):
         pool.join()
     assert seen == ["1"] * len(data.BLAS_THREAD_VARS)
     assert os.environ["OMP_NUM_THREADS"] == "2" and "OPENBLAS_NUM_THREADS" not in os.environ
+
+
+def test_cli_first_episode_and_no_validation_split(tmp_path, capsys):
+    out = tmp_path / "cube-single-play-v0.npz"
+    args = ["generate", "--dataset", "cube-single-play-v0", "--episodes", "1", "--rows", "30",
+            "--first-episode", "7", "--val-episodes", "0", "--out", str(out)]
+    assert data.main(args) == 0
+    assert not data.val_path(out).exists()
+    expected, _ = data.generate("play", 1, 0, first_episode=7, rows=30, progress=False)
+    with np.load(out) as f:
+        np.testing.assert_array_equal(f["observations"], expected["observations"])
+    assert data.main(args[:-2] + ["--first-episode", "-1", "--out", str(tmp_path / "x.npz")]) == 2
+    assert "--first-episode must be at least 0" in capsys.readouterr().err
