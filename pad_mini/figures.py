@@ -109,24 +109,13 @@ class States:
     source: str          # where they came from
 
 
-def held_out_states(data_dir, dataset: str, episodes: int, rows: int = 1001, seed: int = 0,
-                    load: bool = True) -> States:
-    """``episodes`` episodes of the validation split ``DATA/datasets/<dataset>-val.npz`` (never trained
-    on) if ``load`` and it exists, else freshly generated ones from episode index 10,000 on."""
-    from . import data
+def held_out_states(dataset: str, episodes: int | None = None) -> States:
+    """The first ``episodes`` shipped held-out episodes of ``dataset`` (``pad_mini.heldout``)."""
+    from . import heldout
+    from .data import episode_bounds
 
-    path = Path(data_dir) / "datasets" / f"{dataset}-val.npz"
-    if load and path.exists():
-        with np.load(path) as f:
-            ends = np.flatnonzero(f["terminals"]) + 1
-            bounds = np.stack([np.r_[0, ends[:-1]], ends], 1)[:episodes]
-            n = int(bounds[-1, 1])
-            return States(f["observations"][:n].astype(np.float32), f["actions"][:n].astype(np.float32),
-                          bounds, f"{len(bounds)} validation episodes of {path}")
-    arrays, _ = data.generate(data.KINDS[dataset], episodes, seed, first_episode=10_000, rows=rows)
-    ends = np.flatnonzero(arrays["terminals"]) + 1
-    return States(arrays["observations"], arrays["actions"], np.stack([np.r_[0, ends[:-1]], ends], 1),
-                  f"{episodes} freshly generated {dataset} episodes of {rows} rows")
+    ds = heldout.load(dataset, episodes)
+    return States(ds["observations"], ds["actions"], episode_bounds(ds), heldout.describe(dataset, ds))
 
 
 @torch.no_grad()
@@ -250,16 +239,25 @@ def plot_refinement_pca(latents: list, z_past, chosen: int, top, pca: PCA2, z_da
     return fig
 
 
-def plot_landscape(plan, cfg, env: int = 0, ax=None, title: str | None = None, lam_true=None, legend=True):
+def _readable_ylim(en: np.ndarray):
+    """y limits that keep the low end of an energy cloud readable when a few candidates are far above."""
+    lo_e, q98 = float(np.min(en)), float(np.quantile(en, 0.98))
+    if np.max(en) > q98 + 0.5 * (q98 - lo_e):
+        return lo_e - 0.05 * (q98 - lo_e), q98 + 0.15 * (q98 - lo_e)
+    span = float(np.max(en)) - lo_e
+    return lo_e - 0.05 * span, float(np.max(en)) + 0.05 * span
+
+
+def plot_landscape(plan, cfg, env: int = 0, ax=None, title: str | None = None, lam_true=None, legend=True,
+                   ylim=None):
     """Paper Fig. 3 (right, bottom row): final energy against lambda for all B candidates of env ``env``
-    of a ``Plan``; the top-K circled, the chosen plan a star; top axis: lambda in env steps."""
+    of a ``Plan``; the top-K circled, the chosen plan a star; top axis: lambda in env steps.
+    ``ylim``: shared limits (default: this env's readable range)."""
     ax = ax or plt.subplots(figsize=(5.5, 4))[1]
     lam, en = plan.lam[env].numpy(), plan.energy[env].numpy()
     top, ch = plan.top_k[env].numpy(), int(plan.chosen[env])
     ax.scatter(lam, en, s=10, c="tab:blue", alpha=0.45, label=f"all {len(lam)} candidates")
-    lo_e, q98 = en.min(), np.quantile(en, 0.98)
-    if en.max() > q98 + 0.5 * (q98 - lo_e):                  # a few far outliers: keep the low end readable
-        ax.set_ylim(lo_e - 0.05 * (q98 - lo_e), q98 + 0.15 * (q98 - lo_e))
+    ax.set_ylim(*(ylim or _readable_ylim(en)))
     ax.scatter(lam[top], en[top], s=40, facecolor="none", edgecolor="tab:orange", lw=1.8, label=f"top-{len(top)}")
     ax.scatter(lam[ch], en[ch], s=200, marker="*", c="tab:red", edgecolor="k", zorder=5, label="chosen")
     if lam_true is not None:
@@ -291,14 +289,21 @@ def landscape_sweep(planner, states: States, segment: dict, n_starts: int = 5):
     return planner.plan(pasts, goal, record=False), starts, segment["t_arrive"] - starts
 
 
-def plot_landscape_sweep(plan, cfg, steps_left):
-    """One landscape per start (fixed goal), then the top-K and chosen lambda against the steps left."""
+def plot_landscape_sweep(plan, cfg, steps_left, ncols: int = 3):
+    """One landscape per start (fixed goal) on a grid with a shared energy axis, then the top-K and
+    chosen lambda against the steps left."""
     E = len(steps_left)
-    fig, axes = plt.subplots(1, E + 1, figsize=(3.9 * (E + 1), 4.2))
-    for i, ax in enumerate(axes[:-1]):
-        plot_landscape(plan, cfg, env=i, ax=ax, lam_true=float(steps_to_lambda(steps_left[i], cfg)),
-                       title=f"{steps_left[i]} env steps to the goal", legend=(i == 0))
-    ax, d = axes[-1], np.asarray(steps_left)
+    nrows = -(-(E + 1) // ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(4.4 * ncols, 3.9 * nrows), squeeze=False)
+    axes = axes.ravel()
+    lims = np.array([_readable_ylim(plan.energy[i].numpy()) for i in range(E)])            # (E, 2)
+    ylim = (lims[:, 0].min(), lims[:, 1].max())                                             # one scale for all
+    for i in range(E):
+        plot_landscape(plan, cfg, env=i, ax=axes[i], lam_true=float(steps_to_lambda(steps_left[i], cfg)),
+                       title=f"{steps_left[i]} env steps to the goal", legend=(i == 0), ylim=ylim)
+        if i % ncols:
+            axes[i].set_ylabel("")
+    ax, d = axes[E], np.asarray(steps_left)
     lam = plan.lam.numpy()
     top_lam = np.take_along_axis(lam, plan.top_k.numpy(), 1)                               # (E, K)
     ax.plot(np.repeat(d, top_lam.shape[1]), top_lam.reshape(-1), "o", mfc="none", c="tab:orange", label="top-K λ")
@@ -308,6 +313,8 @@ def plot_landscape_sweep(plan, cfg, steps_left):
     ax.set(xlabel="env steps the demonstrator still needed", ylabel="λ", ylim=(-0.05, 1.05),
            title="λ as the goal comes nearer")
     ax.legend(fontsize=8)
+    for extra in axes[E + 1:]:
+        extra.set_visible(False)
     fig.tight_layout()
     return fig
 
@@ -455,13 +462,16 @@ def plot_success_bars(results: dict, ax=None):
 
 
 def plot_episode_lengths(results: dict, ax=None):
-    """Paper Fig. 5: lengths of successful episodes, tasks pooled, ``{kind: result}``; dashed: Table 3 means."""
-    ax = ax or plt.subplots(figsize=(7, 4))[1]
+    """Paper Fig. 5: lengths of successful episodes, tasks pooled, ``{kind: result}``, as outlines (no
+    blended colours); solid: our mean, dashed: the paper's (Table 3)."""
+    ax = ax or plt.subplots(figsize=(8, 4.2))[1]
     for kind, res in results.items():
         lengths = [l for t in res["per_task"].values() for l in t["lengths_success"]]
-        ax.hist(lengths, bins=np.arange(0, 205, 10), color=COLORS[kind], alpha=0.5,
+        ax.hist(lengths, bins=np.arange(0, 205, 10), color=COLORS[kind], histtype="step", lw=2,
                 label=f"ours, {kind} ({len(lengths)} successes)")
-        ax.axvline(PAPER_STEPS[kind][-1, 0], ls="--", c=COLORS[kind], lw=1.5, label=f"PaD-{kind} paper mean")
+        ax.axvline(np.mean(lengths), ls="-", c=COLORS[kind], lw=1.5, label=f"ours, {kind} mean {np.mean(lengths):.0f}")
+        ax.axvline(PAPER_STEPS[kind][-1, 0], ls="--", c=COLORS[kind], lw=1.5,
+                   label=f"PaD-{kind}, paper mean {PAPER_STEPS[kind][-1, 0]}")
     ax.set(xlim=(0, 200), xlabel="episode length (env steps, successful episodes)", ylabel="episodes",
            title="episode-length distributions (paper Fig. 5)")
     ax.legend(fontsize=8)

@@ -4,15 +4,14 @@ Nothing here trains a model or runs at import; every path is an argument. Positi
 are OGBench's ``(p - [0.425, 0, 0]) * 10`` (``p`` in metres); ``obs_xyz_to_m`` undoes that.
 
     00  layout_table, action_table, task_frames, plot_task_gallery, record_oracle_episode, plot_success_trace
-    01  load_or_generate, plot_coverage, coverage_fraction, plot_motion_stats, plot_action_histograms,
+    01  plot_coverage, coverage_fraction, plot_motion_stats, plot_action_histograms,
         action_stats_table, plot_episode_timeline
     02  show_shapes, plot_token_layout, plot_lambda_embedding, parameter_table, config_diff_table, plot_energies
-    03  plot_arccos, window_indices, plot_relabeled_window, plot_corruption_pca, read_log, plot_training_logs
+    03  plot_arccos, window_indices, plot_relabeled_window, plot_corruption_pca, read_log, smooth, plot_training_logs
 """
 from __future__ import annotations
 
 import json
-import tempfile
 import warnings
 from pathlib import Path
 
@@ -55,6 +54,7 @@ TASK_XY_M = {
     5: ((0.35, 0.2), (0.50, -0.2)),
 }
 WORKSPACE_XY_M = ((0.2, 0.65), (-0.4, 0.4))  # OGBench's workspace (0.25-0.6, +-0.35) plus a margin
+SAMPLING_BOX_XY_M = ((0.3, 0.55), (-0.3, 0.3))  # where OGBench draws cube starts and targets (manipspace_env)
 DATASET_COLORS = {"play": "tab:blue", "noisy": "tab:orange"}
 
 
@@ -106,28 +106,6 @@ def show_shapes(**tensors) -> None:
     width = max(len(k) for k in tensors)
     for k, v in tensors.items():
         print(f"  {k:<{width}} : {tuple(v.shape)}")
-
-
-def load_or_generate(path, kind: str, episodes: int, rows: int, seed: int = 0, load: bool = True):
-    """The dataset at ``path`` if ``load`` and it exists, else ``episodes`` freshly generated ones.
-
-    Generated episodes are written to a new temporary folder and read back with the same
-    loader as a full file (``pad_mini.data.load``: OGBench's compact format plus ``valids``),
-    so both branches return the same thing. Returns ``(dataset, path_used, note)``.
-    """
-    from . import data
-
-    path = Path(path)
-    if load and path.exists():
-        return data.load(path), path, f"loaded {path}"
-    arrays, stats = data.generate(kind, episodes, seed, rows=rows, progress=True)
-    out = Path(tempfile.mkdtemp(prefix="pad_mini_")) / path.name
-    np.savez_compressed(out, **arrays)
-    s = data.summary(arrays, stats)
-    why = "as asked (load=False)" if not load else f"because {path} is not there"
-    note = (f"generated {s['episodes']} {kind} episodes of {rows} rows {why}: {s['rows']:,} rows, "
-            f"oracle success {s['oracle_success_rate']:.0%} over {s['oracle_subtasks']} subtasks")
-    return data.load(out), out, note
 
 
 # ----------------------------------------------------------------------------------------
@@ -250,11 +228,19 @@ def _color(name: str, i: int):
     return next((c for k, c in DATASET_COLORS.items() if k in name), f"C{i}")
 
 
-def coverage_fraction(obs: np.ndarray, part: str = "cube", bins: int = 40) -> float:
-    """Fraction of the workspace's ``bins x bins`` xy cells that ``part`` visits at least once."""
+def coverage_fraction(obs: np.ndarray, part: str = "cube", bins: int = 40, box=WORKSPACE_XY_M) -> float:
+    """Fraction of the ``bins x bins`` xy cells of ``box`` (m; default the drawn workspace) that ``part``
+    visits at least once. ``box=SAMPLING_BOX_XY_M``: the region the cube's targets are drawn from."""
     xy = part_xyz_m(obs, part)[:, :2]
-    h, _, _ = np.histogram2d(xy[:, 0], xy[:, 1], bins=bins, range=WORKSPACE_XY_M)
+    h, _, _ = np.histogram2d(xy[:, 0], xy[:, 1], bins=bins, range=box)
     return float((h > 0).mean())
+
+
+def outside_fraction(obs: np.ndarray, part: str = "cube", box=SAMPLING_BOX_XY_M) -> float:
+    """Fraction of rows whose ``part`` xy lies outside ``box`` (m)."""
+    xy = part_xyz_m(obs, part)[:, :2]
+    (x0, x1), (y0, y1) = box
+    return float(np.mean((xy[:, 0] < x0) | (xy[:, 0] > x1) | (xy[:, 1] < y0) | (xy[:, 1] > y1)))
 
 
 def plot_coverage(datasets: dict, bins: int = 60):
@@ -270,13 +256,19 @@ def plot_coverage(datasets: dict, bins: int = 60):
             h, xe, ye = np.histogram2d(xy[:, 0], xy[:, 1], bins=bins, range=WORKSPACE_XY_M)
             im = ax.pcolormesh(xe, ye, np.where(h > 0, h / max(h.sum(), 1), np.nan).T, norm=LogNorm())
             fig.colorbar(im, ax=ax, label="fraction of rows")
+            (bx0, bx1), (by0, by1) = SAMPLING_BOX_XY_M
+            ax.plot([bx0, bx1, bx1, bx0, bx0], [by0, by0, by1, by1, by0], "k--", lw=1,
+                    label="where starts and targets are drawn" if i == j == 0 else None)
             for s, g in TASK_XY_M.values():
                 ax.annotate("", xy=g, xytext=s, arrowprops=dict(arrowstyle="->", color="crimson", lw=1.4))
                 ax.plot(*s, "o", color="crimson", ms=4)
             ax.set(xlim=WORKSPACE_XY_M[0], ylim=WORKSPACE_XY_M[1], aspect="equal", facecolor="0.93",
                    xlabel="x (m)", ylabel="y (m)",
-                   title=f"{name}: {part} xy, {coverage_fraction(obs, part):.0%} of cells visited")
-    fig.text(0.5, 0.005, "red arrows: the five evaluation tasks (cube start -> goal)", ha="center")
+                   title=f"{name}: {part} xy; cells visited: {coverage_fraction(obs, part):.0%} of the "
+                         f"panel's 40x40,\n{coverage_fraction(obs, part, 20, SAMPLING_BOX_XY_M):.0%} of the "
+                         "dashed box's 20x20")
+    fig.text(0.5, 0.005, "red arrows: the five evaluation tasks (cube start -> goal); dashed: the box OGBench draws "
+             "cube starts and targets from", ha="center")
     fig.tight_layout(rect=(0, 0.02, 1, 1))
     return fig
 
@@ -368,20 +360,37 @@ def config_diff_table(a, b, names=("paper", "cpu")):
     return markdown_table(["ModelConfig field", *names], rows)
 
 
-def plot_lambda_embedding(n_freqs: int):
-    """The fixed sinusoidal embedding of lambda (log-spaced frequencies 1 ... 1000), as an image."""
+def plot_lambda_embedding(n_freqs: int, zoom: tuple[float, float] = (0.5, 0.51), samples: int = 4000):
+    """The fixed sinusoidal embedding of lambda, sin/cos(pi lambda w_k), w_k log-spaced 1 ... 1000.
+
+    Left: lambda in [0, 1]; rows whose period 2 / w_k spans fewer than 80 samples (about 10 screen
+    pixels) are greyed, since drawing them would alias. Right: the same rows on a 1 %-wide
+    ``zoom`` of lambda, where even the fastest (period 0.002) shows its waves.
+    """
     import torch
 
     from .model import sinusoidal
 
-    emb = sinusoidal(torch.linspace(0, 1, 400), n_freqs).numpy()  # (400, 2F)
-    fig, ax = plt.subplots(figsize=(9, 3.2))
-    im = ax.imshow(emb.T, aspect="auto", cmap="RdBu", extent=(0, 1, 2 * n_freqs - 0.5, -0.5))
-    ax.axhline(n_freqs - 0.5, color="k", lw=0.8)
-    ax.set(xlabel="lambda", ylabel=f"embedding dim (0-{n_freqs - 1}: sin, then cos)",
-           title=r"sinusoid($\lambda$): $\sin/\cos(\pi \lambda \omega_k)$, $\omega_k$ log-spaced in [1, 1000]")
-    fig.colorbar(im, ax=ax, label="value")
-    fig.tight_layout()
+    freqs = np.logspace(0, 3, n_freqs)                                       # (F,) as in model.sinusoidal
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.6), sharey=True, layout="constrained",
+                             gridspec_kw=dict(width_ratios=[1.3, 1]))
+    for ax, (lo, hi) in zip(axes, ((0.0, 1.0), zoom)):
+        lam = torch.linspace(lo, hi, samples, dtype=torch.float64)
+        emb = sinusoidal(lam, n_freqs).numpy().T                             # (2F, samples)
+        period_samples = 2.0 / freqs / ((hi - lo) / samples)                 # (F,) samples per period
+        emb[np.tile(period_samples < 80, 2)] = np.nan                        # too fine to draw here
+        cmap = plt.get_cmap("RdBu").copy()
+        cmap.set_bad("0.85")
+        im = ax.imshow(emb, aspect="auto", cmap=cmap, vmin=-1, vmax=1, interpolation="nearest",
+                       extent=(lo, hi, 2 * n_freqs - 0.5, -0.5))
+        ax.axhline(n_freqs - 0.5, color="k", lw=0.8)
+        ax.set(xlabel="lambda", title=f"lambda in [{lo:g}, {hi:g}]" + ("" if lo == 0 and hi == 1 else " (zoom)"))
+    axes[0].set_ylabel(f"dim (0-{n_freqs - 1}: sin, {n_freqs}-{2 * n_freqs - 1}: cos)\nfrequency grows downwards")
+    n_grey = int((2.0 / freqs < 80 / samples).sum())
+    axes[0].text(0.5, 0.02, f"grey: the {n_grey} fastest frequencies, too fine for this width (see the zoom)",
+                 transform=axes[0].transAxes, ha="center", va="bottom", fontsize=8)
+    fig.suptitle(r"$\sin/\cos(\pi \lambda \omega_k)$, $\omega_k$ log-spaced in [1, 1000]")
+    fig.colorbar(im, ax=axes, label="value")
     return fig
 
 
@@ -576,25 +585,49 @@ def read_log(path, phase: str = "pad") -> list[dict]:
     return [r for r in rows if r.get("phase", "pad") == phase]
 
 
-def plot_training_logs(runs: dict):
+def smooth(y, window: int) -> np.ndarray:
+    """Centred moving average of ``y`` over ``window`` points (fewer at the ends); NaNs are skipped."""
+    y = np.asarray(y, dtype=float)
+    if window <= 1 or len(y) < 3:
+        return y
+    ok = np.isfinite(y)
+    kernel = np.ones(min(window, len(y)))
+    num = np.convolve(np.where(ok, y, 0.0), kernel, mode="same")
+    den = np.convolve(ok.astype(float), kernel, mode="same")
+    return np.divide(num, den, out=np.full_like(y, np.nan), where=den > 0)
+
+
+def plot_training_logs(runs: dict, smooth_frac: float = 0.05):
     """Per-step losses (log scale), the step size eta and the energy gap of one or more runs,
-    ``{label: log rows}`` (the rows of ``read_log``, or those a ``train(callback=...)`` collected)."""
+    ``{label: log rows}`` (the rows of ``read_log``, or those a ``train(callback=...)`` collected).
+
+    Each curve is drawn raw (faint) and as a centred moving average over ``smooth_frac`` of its
+    rows (solid); runs differ by colour, refinement steps by line style; panels share the x axis.
+    """
     col = lambda rows, key: np.array([r.get(key, np.nan) for r in rows], dtype=float)  # noqa: E731
-    fig, axes = plt.subplots(1, 3, figsize=(16, 4.2))
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4.4), sharex=True)
+    styles = ["-", "--", ":", "-."]
     for i, (label, rows) in enumerate(runs.items()):
-        step, c, pre = col(rows, "step"), f"C{i}", f"{label}: "
-        for j, k in enumerate(sorted(k for k in rows[-1] if k.startswith("loss_step"))):
-            axes[0].plot(step, col(rows, k), color=c, ls=["-", "--", ":", "-."][j % 4], label=pre + k)
+        step, c = col(rows, "step"), f"C{i}"
+        win = max(1, int(round(smooth_frac * len(rows))))
+        curves = [(0, k, styles[j % 4], 1.6, 1.0, f"{label}: {k}")
+                  for j, k in enumerate(sorted(k for k in rows[-1] if k.startswith("loss_step")))]
         if "loss_identity" in rows[-1]:
-            axes[0].plot(step, col(rows, "loss_identity"), color=c, alpha=0.35, lw=3, label=pre + "identity (z0 kept)")
-        axes[1].plot(step, col(rows, "eta"), color=c, label=label)
-        axes[2].plot(step, col(rows, "energy_gap"), color=c, label=label)
+            curves.append((0, "loss_identity", "-", 3.5, 0.35, f"{label}: identity (z0 kept)"))
+        curves += [(1, "eta", "-", 1.6, 1.0, label), (2, "energy_gap", "-", 1.6, 1.0, label)]
+        for ax_i, key, ls, lw, alpha, name in curves:
+            y = col(rows, key)
+            axes[ax_i].plot(step, y, color=c, ls=ls, lw=0.7, alpha=0.2 * alpha)              # raw
+            axes[ax_i].plot(step, smooth(y, win), color=c, ls=ls, lw=lw, alpha=alpha, label=name)  # smoothed
     axes[0].set(yscale="log", ylabel="smooth-L1 to z_clean", title="denoising loss after each refinement step")
     axes[1].set(ylabel="eta (step size)", title="learnable step size eta")
     axes[2].axhline(0, color="k", lw=0.8)
     axes[2].set(ylabel="E(z^T) - E(z_clean)", title="energy gap (> 0: clean is lower)")
     for ax in axes:
         ax.set_xlabel("gradient update")
+        ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7)
-    fig.tight_layout()
+    fig.text(0.5, 0.005, f"faint: every log row; solid: moving average over {100 * smooth_frac:.0f} % of a run's rows",
+             ha="center", fontsize=8)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
     return fig
