@@ -19,7 +19,7 @@ Contents, by notebook:
         ``plot_energy_descent``, ``plot_refinement_pca``, ``plot_landscape``,
         ``landscape_sweep``, ``plot_landscape_sweep``
     05  ``idm_check``, ``plot_idm``, ``plot_decoded_plan``, ``plot_lambda_over_episode``,
-        ``plot_success_bars``
+        ``filmed_cases``, ``plot_success_bars``
     06  ``plot_success_bars``, ``plot_episode_lengths``, ``PAPER_PAD``, ``PAPER_STEPS``,
         ``lambda_vs_steps_left``, ``plot_lambda_vs_steps_left`` (lambda over all protocol episodes)
     make figures  ``main``, ``record_episode`` (one filmed episode with its lambda trace)
@@ -385,6 +385,35 @@ def plot_lambda_over_episode(plan_steps, lam_chosen, length: int, cfg, success: 
            title=f"one episode: {'success' if success else 'failure'} after {length} steps")
     ax.legend(fontsize=8)
     return ax
+
+
+def filmed_cases(data_dir) -> list[dict]:
+    """A success and a failure of each shipped model among its filmed episodes (``videos/<kind>/task<k>.mp4``,
+    the first protocol episode of each task, described by ``results/videos_<kind>.json``).
+
+    Each case: ``kind, task, path, success, length, final_cm`` (cube-goal distance at the end) and, for a
+    failure, ``end``: its end state as ``results.failures`` counts it (lifted the cube or not, holding it
+    at the end or not); None for a success. A model with no filmed failure (or success) gives one case."""
+    from .results import failures
+
+    out = []
+    for kind in KINDS:
+        desc = Path(data_dir) / "results" / f"videos_{kind}.json"
+        if not desc.exists():
+            continue
+        eps = [(int(t), v["episodes"][0]) for t, v in json.loads(desc.read_text())["per_task"].items()]
+        for want in (True, False):
+            task, ep = next(((t, e) for t, e in eps if bool(e["success"]) == want), (None, None))
+            if ep is None:
+                continue
+            end = None
+            if not want:
+                f = failures({"per_task": {str(task): {"episodes": [ep]}}})
+                end = (("lifted the cube" if f["lifted"] else "never lifted the cube") + ", "
+                       + ("still holding it" if f["holding"] else "not holding it") + " at the end")
+            out.append(dict(kind=kind, task=task, path=Path(data_dir) / "videos" / kind / f"task{task}.mp4",
+                            success=want, length=int(ep["length"]), final_cm=10 * float(ep["final_dist"]), end=end))
+    return out
 
 
 def lambda_vs_steps_left(result: dict) -> dict:

@@ -42,8 +42,8 @@ def read_mp4(path) -> np.ndarray:
     return np.stack([np.frombuffer(f, np.uint8).reshape(h, w, 3) for f in gen])
 
 
-def show(frames_or_path, fps: int = FPS, width: int = 480) -> None:
-    """Show a video inline in a notebook (frames or an mp4 path)."""
+def show(frames_or_path, fps: int = FPS, width: int = 480, title: str | None = None) -> None:
+    """Show a video inline in a notebook (frames or an mp4 path), with ``title`` above it."""
     mediapy = _mediapy()
     frames = read_mp4(frames_or_path) if isinstance(frames_or_path, (str, Path)) else frames_or_path
-    mediapy.show_video(frames, fps=fps, width=width)
+    mediapy.show_video(frames, fps=fps, width=width, title=title)

@@ -40,3 +40,18 @@ def test_landscape_sweep_is_a_grid_with_one_energy_scale():
     axes = [ax for ax in fig.axes if ax.get_visible() and ax.get_title().endswith("to the goal")]
     assert len(axes) == 5 and len({ax.get_ylim() for ax in axes}) == 1          # shared energy axis
     assert fig.get_size_inches()[0] < 14                                        # a grid, not one long row
+
+
+def test_filmed_cases_pick_a_success_and_a_failure_and_name_the_end_state(tmp_path):
+    import json
+
+    ep = lambda ok, lift, hold: dict(success=ok, length=61 if ok else 200, final_dist=0.3 if ok else 1.2,  # noqa: E731
+                                     max_lift=lift, final_contact=hold)
+    per_task = {"1": {"episodes": [ep(False, 0.0, False)]}, "2": {"episodes": [ep(True, 2.0, True)]},
+                "3": {"episodes": [ep(False, 2.0, True)]}}
+    (tmp_path / "results").mkdir()
+    (tmp_path / "results" / "videos_play.json").write_text(json.dumps({"per_task": per_task}))
+    cases = fg.filmed_cases(tmp_path)                              # no noisy description: play only
+    assert [(c["kind"], c["task"], c["success"]) for c in cases] == [("play", 2, True), ("play", 1, False)]
+    assert cases[0]["end"] is None and cases[1]["end"] == "never lifted the cube, not holding it at the end"
+    assert cases[1]["final_cm"] == 12.0 and cases[1]["path"] == tmp_path / "videos" / "play" / "task1.mp4"
