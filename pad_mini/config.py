@@ -153,6 +153,7 @@ def one_phase(train: TrainConfig, **change) -> TrainConfig:
                                    "with replace(train, phases=...), or stop the run early (--stop-at)")
     return replace(train, phases=(replace(train.phases[0], **change),))
 
+
 @dataclass
 class PlanConfig:
     """Alg. 2 and online replanning (Sec. 4.4)."""

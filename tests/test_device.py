@@ -9,7 +9,7 @@ import pytest
 import torch
 
 from pad_mini.agent import load_batch_agent
-from pad_mini.config import preset
+from pad_mini.config import preset, one_phase
 from pad_mini.data import save_npz
 from pad_mini.train import train
 
@@ -49,7 +49,7 @@ def synthetic_dataset(tmp_path_factory):
 
 def pinned_cfg():
     cfg = preset("tiny")
-    return replace(cfg, train=replace(cfg.train, steps=6, log_every=1, idm_final_steps=2, ema_decay=0.9,
+    return replace(cfg, train=replace(one_phase(cfg.train, steps=6), log_every=1, idm_final_steps=2, ema_decay=0.9,
                                       idm_latents="refined"))
 
 
@@ -72,7 +72,7 @@ def test_cpu_losses_and_plans_are_unchanged(synthetic_dataset, tmp_path):
 def short_cfg(steps=6):
     """The tiny preset as ``--preset tiny --steps 6`` trains it."""
     cfg = preset("tiny")
-    return replace(cfg, train=replace(cfg.train, steps=steps))
+    return replace(cfg, train=one_phase(cfg.train, steps=steps))
 
 
 def test_the_generator_state_loads_whatever_map_location_is(synthetic_dataset, tmp_path, capsys):
@@ -144,7 +144,7 @@ def test_bfloat16_second_order_gradients_match_float32():
     def grads(dtype):
         model.zero_grad()
         with torch.autocast("cpu", dtype=torch.bfloat16, enabled=dtype is torch.bfloat16):
-            loss, *_ = pad_loss(model, norm, w, torch.Generator().manual_seed(1), 2, "cpu")
+            loss = pad_loss(model, norm, w, torch.Generator().manual_seed(1), 2).loss
         loss.backward()
         return {n: p.grad.clone() for n, p in model.named_parameters() if p.grad is not None}
 

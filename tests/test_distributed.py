@@ -17,7 +17,7 @@ import torch
 import torch.multiprocessing as tmp
 
 from pad_mini import distributed as dist_mod
-from pad_mini.config import preset
+from pad_mini.config import preset, one_phase
 from pad_mini.relabel import Windows, mix_noise
 
 from test_device import write_synthetic
@@ -28,7 +28,7 @@ B = 32   # the tiny preset's batch, 16 a process
 
 def tiny(steps=8):
     cfg = preset("tiny")
-    return replace(cfg, train=replace(cfg.train, steps=steps, log_every=2, idm_final_steps=2, ema_decay=0.9))
+    return replace(cfg, train=replace(one_phase(cfg.train, steps=steps), log_every=2, idm_final_steps=2, ema_decay=0.9))
 
 
 def free_port() -> int:
