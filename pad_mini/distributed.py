@@ -10,10 +10,10 @@ windows and noise from its own generator (``rank_seed``); after every backward t
 averaged, so all ranks take the same optimizer step on the gradient of the global batch's mean loss.
 
 Averaging is one ``all_reduce`` of the flattened gradients after backward, not a
-``DistributedDataParallel`` wrapper: the loss calls the energy directly and differentiates it
-twice inside refinement, which DDP could only see through a wrapper module whose ``forward`` is
-the whole loss, and its overlap of communication with backward buys little for a 6.5M-parameter
-model (``tests/benchmarks/train_throughput.py`` times this path).
+``DistributedDataParallel`` wrapper: refinement calls the energy directly and differentiates it
+inside the loss, which DDP would see only through a wrapper module whose ``forward`` is the whole
+loss, for an overlap of communication with backward that 26 MB of gradients hardly need
+(``tests/benchmarks/train_throughput.py`` times this path on CPU processes).
 """
 from __future__ import annotations
 
