@@ -138,7 +138,7 @@ def test_bfloat16_second_order_gradients_match_float32():
                 future=torch.randn(B, m.horizon, m.obs_dim, generator=g),
                 goal=torch.randn(B, m.obs_dim, generator=g), lam=torch.rand(B, generator=g),
                 actions=torch.zeros(B, m.horizon, m.stride, m.action_dim), past_len=torch.ones(B),
-                index=torch.zeros(B))
+                index=torch.zeros(B), G=torch.full((B,), m.horizon))
     norm = Normalizer(torch.zeros(m.obs_dim), torch.ones(m.obs_dim))
 
     def grads(dtype):

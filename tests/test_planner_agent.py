@@ -113,10 +113,9 @@ def test_an_interrupted_evaluation_resumes_with_the_same_episodes(tiny_checkpoin
     kw = dict(episodes=2, tasks=[1, 2], n_envs=2, progress=False, num_candidates=8, replan_every=8, workers=1)
     whole = evaluate(tiny_checkpoint[0], **kw)
     partial = tmp_path / "res.json.partial.jsonl"
-    evaluate(tiny_checkpoint[0], partial=partial, **dict(kw, tasks=[1]))      # "killed" after task 1
+    evaluate(tiny_checkpoint[0], partial=partial, **kw)
     line = partial.read_text().splitlines()[0]
-    with open(partial, "a") as f:
-        f.write(line[: len(line) // 2])                 # ... while writing task 2's batch
+    partial.write_text(line + "\n" + line[: len(line) // 2])   # "killed" after task 1, while writing task 2's batch
     resumed = evaluate(tiny_checkpoint[0], partial=partial, **kw)
     assert resumed["resumed_batches"] == 1
     for t in ("1", "2"):

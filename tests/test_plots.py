@@ -35,7 +35,7 @@ class _Plan:  # the fields of planner.Plan that the landscape figures read
 
 
 def test_landscape_sweep_is_a_grid_with_one_energy_scale():
-    cfg = preset("cpu-play").model
+    cfg = preset("cpu-play")
     fig = fg.plot_landscape_sweep(_Plan(5, 32, 5, torch.Generator().manual_seed(0)), cfg, np.array([80, 60, 40, 20, 4]))
     axes = [ax for ax in fig.axes if ax.get_visible() and ax.get_title().endswith("to the goal")]
     assert len(axes) == 5 and len({ax.get_ylim() for ax in axes}) == 1          # shared energy axis
