@@ -21,7 +21,7 @@ def one_error_line(capsys) -> str:
 
 
 @pytest.mark.parametrize("flags, says", [
-    (["--preset", "foo"], "unknown preset 'foo'; choose one of cpu-noisy, cpu-play, paper, tiny"),
+    (["--preset", "foo"], "unknown preset 'foo'; choose one of cpu-noisy, cpu-play, lecture-play, paper, tiny"),
     (["--steps", "0"], "steps must be a positive integer"),
     (["--batch-size", "-4"], "batch_size must be a positive integer"),
     (["--lr", "0"], "lr must be positive"),
