@@ -111,12 +111,10 @@ def test_an_interrupted_evaluation_resumes_with_the_same_episodes(tiny_checkpoin
     """A protocol read killed after its first batch, run again, reads only the missing batches and
     gives the uninterrupted read's episodes; another plan setting ignores what the file holds."""
     kw = dict(episodes=2, tasks=[1, 2], n_envs=2, progress=False, num_candidates=8, replan_every=8, workers=1)
-    whole = evaluate(tiny_checkpoint[0], **kw)
     partial = tmp_path / "res.json.partial.jsonl"
-    evaluate(tiny_checkpoint[0], partial=partial, **dict(kw, tasks=[1]))      # "killed" after task 1
-    line = partial.read_text().splitlines()[0]
-    with open(partial, "a") as f:
-        f.write(line[: len(line) // 2])                 # ... while writing task 2's batch
+    whole = evaluate(tiny_checkpoint[0], partial=partial, **kw)
+    first, second = partial.read_text().splitlines()
+    partial.write_text(first + "\n" + second[: len(second) // 2])   # killed while writing task 2's batch
     resumed = evaluate(tiny_checkpoint[0], partial=partial, **kw)
     assert resumed["resumed_batches"] == 1
     for t in ("1", "2"):
