@@ -16,7 +16,7 @@ call them and explain what they show; the method never imports this module.
 Contents, by notebook:
     04  ``checkpoint_or_standin``, ``held_out_states``, ``past_window``, ``encode``,
         ``find_moving_segment``, ``lambda_to_steps``, ``steps_to_lambda``, ``PCA2``,
-        ``plot_energy_descent``, ``plot_refinement_pca``, ``plot_landscape``,
+        ``plot_energy_descent``, ``plot_refinement_pca``, ``plan_to_states``, ``plot_plan_on_table``, ``plot_landscape``,
         ``landscape_sweep``, ``plot_landscape_sweep``
     05  ``idm_check``, ``plot_idm``, ``plot_decoded_plan``, ``plot_lambda_over_episode``,
         ``filmed_cases``, ``plot_success_bars``
@@ -236,6 +236,50 @@ def plot_refinement_pca(latents: list, z_past, chosen: int, top, pca: PCA2, z_da
     h, l = axes[-1].get_legend_handles_labels()
     fig.legend(h, l, loc="lower center", ncol=len(l), markerscale=2, bbox_to_anchor=(0.5, 0.0))
     fig.tight_layout(rect=(0, 0.07, 1, 1))
+    return fig
+
+
+def plan_to_states(z_plan: np.ndarray, z_data: np.ndarray, obs_data: np.ndarray, exclude=None) -> dict:
+    """A plan's latents made physical by their nearest encoded dataset state (no decoder is trained).
+
+    ``z_plan (H, D)``, ``z_data (N, D) = f(norm(obs_data))``, ``obs_data (N, S)`` raw states;
+    ``exclude (first, end)``: rows never matched (the episode the start and goal come from, so that
+    the mapping cannot copy the demonstrator's own path). Returns ``index (H,)`` rows of ``obs_data``,
+    ``obs (H, S)`` those states and ``dist (H,)`` the latent distance to them (compare it with the true
+    future's, mapped the same way: a plan latent much farther than that has no close real state).
+    """
+    zp, zd = torch.as_tensor(np.asarray(z_plan, np.float32)), torch.as_tensor(np.asarray(z_data, np.float32))
+    d = torch.cdist(zp, zd)                                                                 # (H, N)
+    if exclude is not None:
+        d[:, int(exclude[0]):int(exclude[1])] = float("inf")
+    dist, index = d.min(1)                                                                  # (H,), (H,)
+    return dict(index=index.numpy(), obs=np.asarray(obs_data)[index.numpy()], dist=dist.numpy())
+
+
+def plot_plan_on_table(plan_states: dict, actual: np.ndarray, goal_obs: np.ndarray, stride: int, title: str = ""):
+    """The chosen plan as the nearest dataset states of its latents (cube and effector, top view and
+    cube height), beside the path the demonstrator actually took from the same start, ``actual (L, S)``."""
+    from .plots import part_xyz_m
+
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4.6), gridspec_kw=dict(width_ratios=[1.1, 1]))
+    cube_p, eff_p = part_xyz_m(plan_states["obs"]), part_xyz_m(plan_states["obs"], "effector")   # (H, 3)
+    cube_a, eff_a = part_xyz_m(actual), part_xyz_m(actual, "effector")                            # (L, 3)
+    g = part_xyz_m(goal_obs)
+    a1.plot(cube_a[:, 0], cube_a[:, 1], "-", c="k", lw=2, label="cube, as the demonstrator moved it")
+    a1.plot(eff_a[:, 0], eff_a[:, 1], ":", c="k", lw=1.2, label="effector, demonstrator")
+    a1.plot(cube_p[:, 0], cube_p[:, 1], "-o", c="tab:red", ms=4, lw=1.5, label="cube, the plan (nearest states)")
+    a1.plot(eff_p[:, 0], eff_p[:, 1], ":o", c="tab:orange", ms=3, lw=1, label="effector, the plan")
+    a1.plot(*cube_a[0, :2], "ks", ms=8, label="start")
+    a1.plot(*g[:2], "*", c="gold", mec="k", ms=18, label="goal s_g (cube)")
+    a1.set(xlabel="x (m)", ylabel="y (m)", title=title or "the chosen plan on the table (top view)")
+    a1.set_aspect("equal", adjustable="datalim")
+    a1.legend(fontsize=7)
+    t_plan = stride * np.arange(1, len(cube_p) + 1)                                       # env steps ahead
+    a2.plot(np.arange(len(cube_a)), 100 * cube_a[:, 2], c="k", lw=2, label="cube height, demonstrator")
+    a2.plot(t_plan, 100 * cube_p[:, 2], "-o", c="tab:red", ms=4, label="cube height, the plan")
+    a2.set(xlabel="env steps after the start", ylabel="cube height z (cm)", title="cube height over time")
+    a2.legend(fontsize=8)
+    fig.tight_layout()
     return fig
 
 

@@ -55,3 +55,12 @@ def test_filmed_cases_pick_a_success_and_a_failure_and_name_the_end_state(tmp_pa
     assert [(c["kind"], c["task"], c["success"]) for c in cases] == [("play", 2, True), ("play", 1, False)]
     assert cases[0]["end"] is None and cases[1]["end"] == "never lifted the cube, not holding it at the end"
     assert cases[1]["final_cm"] == 12.0 and cases[1]["path"] == tmp_path / "videos" / "play" / "task1.mp4"
+
+
+def test_plan_to_states_picks_the_nearest_latent_outside_the_excluded_rows():
+    z_data = np.array([[0.0, 0.0], [1.0, 0.0], [5.0, 5.0]], np.float32)
+    obs = np.arange(3 * 28, dtype=np.float32).reshape(3, 28)
+    out = fg.plan_to_states(np.array([[0.9, 0.1], [4.0, 4.0]]), z_data, obs)
+    assert out["index"].tolist() == [1, 2] and np.array_equal(out["obs"], obs[[1, 2]])
+    np.testing.assert_allclose(out["dist"], [np.hypot(0.1, 0.1), np.hypot(1, 1)], rtol=1e-5)
+    assert fg.plan_to_states(np.array([[0.9, 0.1]]), z_data, obs, exclude=(1, 2))["index"].tolist() == [0]
