@@ -561,6 +561,51 @@ def _result(data: Path, kind: str) -> dict | None:
     return json.loads(path.read_text()) if path.exists() else None
 
 
+def fig_loop(data: Path = None):
+    """PaD's training (Alg. 1) and planning (Alg. 2) loops, sharing one refinement step (Eq. 1). Reads no file."""
+    from matplotlib.patches import FancyBboxPatch
+
+    fig, ax = plt.subplots(figsize=(12, 4.6))
+    ax.set(xlim=(0, 12), ylim=(0, 4.6))
+    ax.axis("off")
+
+    def box(x, y, text, color, w=1.9, h=0.95):
+        ax.add_patch(FancyBboxPatch((x - w / 2, y - h / 2), w, h, boxstyle="round,pad=0.05", fc=color, ec="k", lw=1))
+        ax.text(x, y, text, ha="center", va="center", fontsize=8.5)
+
+    def arrow(x0, y0, x1, y1, text=None, ha="center"):
+        ax.annotate("", xy=(x1, y1), xytext=(x0, y0), arrowprops=dict(arrowstyle="->", lw=1.3))
+        if text:
+            dx = {"right": -0.1, "left": 0.1, "center": 0.0}[ha]
+            ax.text((x0 + x1) / 2 + dx, (y0 + y1) / 2, text, ha=ha, va="center", fontsize=7.5)
+
+    train, plan, shared = "#dbe9f6", "#fde3c8", "#d9f0d3"
+    ax.text(0.1, 4.35, "training, Alg. 1 (every update)", fontsize=10, weight="bold", color="tab:blue")
+    ax.text(0.1, 0.0, "planning, Alg. 2 (every N planned transitions)", fontsize=10, weight="bold", color="tab:orange")
+    top, bot, mid = 3.6, 1.1, 2.35
+    box(1.1, top, "a data window:\npast, future,\nhindsight goal, λ", train)
+    box(3.5, top, "z_clean = sg(f(future))\nz⁰ = √β z_clean\n+ √(1−β) ε", train)
+    box(6.0, mid, "T steps of Eq. (1), one function\n(refine_step) for both loops:\nz ← p(z − η ∇_z E),\nz detached between steps",
+        shared, w=2.5, h=1.25)
+    box(8.6, top, r"loss = $\sum_t$ smooth-L1" "\n" r"$(z^t, z_{clean})$", train)
+    box(10.9, top, r"backward through $\nabla_z E$" "\n" "(second order):\nupdate f, E, p, η", train)
+    box(1.1, bot, "observe s_past;\ngoal s_g", plan)
+    box(3.5, bot, "B candidates:\nz⁰ ~ N(0, I),\nλ ~ U(0, 1)", plan)
+    box(8.6, bot, "keep the K lowest E;\npick one, logits −λ", plan)
+    box(10.9, bot, "g decodes the first\nN transitions;\nthe env executes them", plan)
+    arrow(2.1, top, 2.5, top)
+    arrow(4.5, top - 0.5, 4.85, mid + 0.4, "z⁰ (corrupted)", ha="right")
+    arrow(7.15, mid + 0.4, 7.6, top - 0.5, r"$z^1 \dots z^T$", ha="left")
+    arrow(9.6, top, 9.9, top)
+    arrow(2.1, bot, 2.5, bot)
+    arrow(4.5, bot + 0.5, 4.85, mid - 0.4, "z⁰ (noise), λ", ha="right")
+    arrow(7.15, mid - 0.4, 7.6, bot + 0.5, r"$z^T$ and $E(z^T)$", ha="left")
+    arrow(9.6, bot, 9.9, bot)
+    ax.annotate("", xy=(1.1, bot - 0.52), xytext=(10.9, bot - 0.52), arrowprops=dict(arrowstyle="->", lw=1.1, ls="--"))
+    ax.text(6.0, bot - 0.47, "replan from the new state", ha="center", va="bottom", fontsize=7.5)
+    return fig, "PaD's training and planning loops"
+
+
 def fig_success(data: Path):
     results = {f"ours, {k}, eval seed 0": r for k in KINDS if (r := _result(data, k)) is not None}
     if not results:
@@ -668,7 +713,7 @@ def fig_rollout(data: Path, task: int | None = None, seed: int = 0):
     return {"rollout_strip.png": strip, "lambda_over_episode.png": lam}, f"task {task}, {outcome}"
 
 
-FIGURES = {"success_per_task.png": fig_success, "training_curves.png": fig_training_curves,
+FIGURES = {"pad_loop.png": fig_loop, "success_per_task.png": fig_success, "training_curves.png": fig_training_curves,
            "episode_lengths.png": fig_lengths, "rollout_strip.png": fig_rollout}  # the last also draws
 # lambda_over_episode.png, from the same episode
 

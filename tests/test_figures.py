@@ -35,8 +35,8 @@ def test_make_figures_reads_only_the_data_folder_it_is_given(tmp_path):
     (tmp_path / "checkpoints" / "pad_cpu_cube-single-play.log.jsonl").write_text("\n".join(map(json.dumps, log)))
     out = tmp_path / "figures"
     assert fg.main(["--data", str(tmp_path), "--out", str(out), "--no-rollout"]) == 0
-    assert sorted(p.name for p in out.glob("*.png")) == ["episode_lengths.png", "success_per_task.png",
-                                                         "training_curves.png"]
+    assert sorted(p.name for p in out.glob("*.png")) == ["episode_lengths.png", "pad_loop.png",   # the loop reads no file
+                                                         "success_per_task.png", "training_curves.png"]
 
 
 def test_lambda_against_steps_left_is_a_rank_correlation_over_successful_episodes():
