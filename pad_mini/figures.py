@@ -17,7 +17,7 @@ call them and explain what they show; the method never imports this module.
 Contents, by notebook:
     04  ``checkpoint_or_standin``, ``held_out_states``, ``past_window``, ``encode``,
         ``find_moving_segment``, ``lambda_to_steps``, ``steps_to_lambda``, ``PCA2``,
-        ``plot_energy_descent``, ``plot_refinement_pca``, ``plot_landscape``,
+        ``plot_energy_descent``, ``plot_refinement_pca``, ``plan_to_states``, ``plot_plan_on_table``, ``plot_landscape``,
         ``landscape_sweep``, ``plot_landscape_sweep``
     05  ``idm_check``, ``plot_idm``, ``plot_decoded_plan``, ``plot_lambda_over_episode``,
         ``filmed_cases``, ``plot_success_bars``
@@ -253,6 +253,50 @@ def plot_refinement_pca(latents: list, z_past, chosen: int, top, pca: PCA2, z_da
     h, l = axes[-1].get_legend_handles_labels()
     fig.legend(h, l, loc="lower center", ncol=len(l), markerscale=2, bbox_to_anchor=(0.5, 0.0))
     fig.tight_layout(rect=(0, 0.07, 1, 1))
+    return fig
+
+
+def plan_to_states(z_plan: np.ndarray, z_data: np.ndarray, obs_data: np.ndarray, exclude=None) -> dict:
+    """A plan's latents made physical by their nearest encoded dataset state (no decoder is trained).
+
+    ``z_plan (H, D)``, ``z_data (N, D) = f(norm(obs_data))``, ``obs_data (N, S)`` raw states;
+    ``exclude (first, end)``: rows never matched (the episode the start and goal come from, so that
+    the mapping cannot copy the demonstrator's own path). Returns ``index (H,)`` rows of ``obs_data``,
+    ``obs (H, S)`` those states and ``dist (H,)`` the latent distance to them (compare it with the true
+    future's, mapped the same way: a plan latent much farther than that has no close real state).
+    """
+    zp, zd = torch.as_tensor(np.asarray(z_plan, np.float32)), torch.as_tensor(np.asarray(z_data, np.float32))
+    d = torch.cdist(zp, zd)                                                                 # (H, N)
+    if exclude is not None:
+        d[:, int(exclude[0]):int(exclude[1])] = float("inf")
+    dist, index = d.min(1)                                                                  # (H,), (H,)
+    return dict(index=index.numpy(), obs=np.asarray(obs_data)[index.numpy()], dist=dist.numpy())
+
+
+def plot_plan_on_table(plan_states: dict, actual: np.ndarray, goal_obs: np.ndarray, stride: int, title: str = ""):
+    """The chosen plan as the nearest dataset states of its latents (cube and effector, top view and
+    cube height), beside the path the demonstrator actually took from the same start, ``actual (L, S)``."""
+    from .plots import part_xyz_m
+
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4.6), gridspec_kw=dict(width_ratios=[1.1, 1]))
+    cube_p, eff_p = part_xyz_m(plan_states["obs"]), part_xyz_m(plan_states["obs"], "effector")   # (H, 3)
+    cube_a, eff_a = part_xyz_m(actual), part_xyz_m(actual, "effector")                            # (L, 3)
+    g = part_xyz_m(goal_obs)
+    a1.plot(cube_a[:, 0], cube_a[:, 1], "-", c="k", lw=2, label="cube, as the demonstrator moved it")
+    a1.plot(eff_a[:, 0], eff_a[:, 1], ":", c="k", lw=1.2, label="effector, demonstrator")
+    a1.plot(cube_p[:, 0], cube_p[:, 1], "-o", c="tab:red", ms=4, lw=1.5, label="cube, the plan (nearest states)")
+    a1.plot(eff_p[:, 0], eff_p[:, 1], ":o", c="tab:orange", ms=3, lw=1, label="effector, the plan")
+    a1.plot(*cube_a[0, :2], "ks", ms=8, label="start")
+    a1.plot(*g[:2], "*", c="gold", mec="k", ms=18, label="goal s_g (cube)")
+    a1.set(xlabel="x (m)", ylabel="y (m)", title=title or "the chosen plan on the table (top view)")
+    a1.set_aspect("equal", adjustable="datalim")
+    a1.legend(fontsize=7)
+    t_plan = stride * np.arange(1, len(cube_p) + 1)                                       # env steps ahead
+    a2.plot(np.arange(len(cube_a)), 100 * cube_a[:, 2], c="k", lw=2, label="cube height, demonstrator")
+    a2.plot(t_plan, 100 * cube_p[:, 2], "-o", c="tab:red", ms=4, label="cube height, the plan")
+    a2.set(xlabel="env steps after the start", ylabel="cube height z (cm)", title="cube height over time")
+    a2.legend(fontsize=8)
+    fig.tight_layout()
     return fig
 
 
@@ -545,6 +589,51 @@ def _result(data: Path, kind: str) -> dict | None:
     return res
 
 
+def fig_loop(data: Path = None):
+    """PaD's training (Alg. 1) and planning (Alg. 2) loops, sharing one refinement step (Eq. 1). Reads no file."""
+    from matplotlib.patches import FancyBboxPatch
+
+    fig, ax = plt.subplots(figsize=(12, 4.6))
+    ax.set(xlim=(0, 12), ylim=(0, 4.6))
+    ax.axis("off")
+
+    def box(x, y, text, color, w=1.9, h=0.95):
+        ax.add_patch(FancyBboxPatch((x - w / 2, y - h / 2), w, h, boxstyle="round,pad=0.05", fc=color, ec="k", lw=1))
+        ax.text(x, y, text, ha="center", va="center", fontsize=8.5)
+
+    def arrow(x0, y0, x1, y1, text=None, ha="center"):
+        ax.annotate("", xy=(x1, y1), xytext=(x0, y0), arrowprops=dict(arrowstyle="->", lw=1.3))
+        if text:
+            dx = {"right": -0.1, "left": 0.1, "center": 0.0}[ha]
+            ax.text((x0 + x1) / 2 + dx, (y0 + y1) / 2, text, ha=ha, va="center", fontsize=7.5)
+
+    train, plan, shared = "#dbe9f6", "#fde3c8", "#d9f0d3"
+    ax.text(0.1, 4.35, "training, Alg. 1 (every update)", fontsize=10, weight="bold", color="tab:blue")
+    ax.text(0.1, 0.0, "planning, Alg. 2 (every N planned transitions)", fontsize=10, weight="bold", color="tab:orange")
+    top, bot, mid = 3.6, 1.1, 2.35
+    box(1.1, top, "a data window:\npast, future,\nhindsight goal, λ", train)
+    box(3.5, top, "z_clean = sg(f(future))\nz⁰ = √β z_clean\n+ √(1−β) ε", train)
+    box(6.0, mid, "T steps of Eq. (1), one function\n(refine_step) for both loops:\nz ← p(z − η ∇_z E),\nz detached between steps",
+        shared, w=2.5, h=1.25)
+    box(8.6, top, r"loss = $\sum_t$ smooth-L1" "\n" r"$(z^t, z_{clean})$", train)
+    box(10.9, top, r"backward through $\nabla_z E$" "\n" "(second order):\nupdate f, E, p, η", train)
+    box(1.1, bot, "observe s_past;\ngoal s_g", plan)
+    box(3.5, bot, "B candidates:\nz⁰ ~ N(0, I),\nλ ~ U(0, 1)", plan)
+    box(8.6, bot, "keep the K lowest E;\npick one, logits −λ", plan)
+    box(10.9, bot, "g decodes the first\nN transitions;\nthe env executes them", plan)
+    arrow(2.1, top, 2.5, top)
+    arrow(4.5, top - 0.5, 4.85, mid + 0.4, "z⁰ (corrupted)", ha="right")
+    arrow(7.15, mid + 0.4, 7.6, top - 0.5, r"$z^1 \dots z^T$", ha="left")
+    arrow(9.6, top, 9.9, top)
+    arrow(2.1, bot, 2.5, bot)
+    arrow(4.5, bot + 0.5, 4.85, mid - 0.4, "z⁰ (noise), λ", ha="right")
+    arrow(7.15, mid - 0.4, 7.6, bot + 0.5, r"$z^T$ and $E(z^T)$", ha="left")
+    arrow(9.6, bot, 9.9, bot)
+    ax.annotate("", xy=(1.1, bot - 0.52), xytext=(10.9, bot - 0.52), arrowprops=dict(arrowstyle="->", lw=1.1, ls="--"))
+    ax.text(6.0, bot - 0.47, "replan from the new state", ha="center", va="bottom", fontsize=7.5)
+    return fig, "PaD's training and planning loops"
+
+
 def fig_success(data: Path):
     results = {f"ours, {k}, eval seed 0": r for k in KINDS if (r := _result(data, k)) is not None}
     if not results:
@@ -692,7 +781,8 @@ def fig_success_against_time(data: Path):
     return fig, ", ".join(found)
 
 
-FIGURES = {"success_per_task.png": fig_success, "success_against_time.png": fig_success_against_time, "training_curves.png": fig_training_curves,
+FIGURES = {"pad_loop.png": fig_loop, "success_per_task.png": fig_success,
+           "success_against_time.png": fig_success_against_time, "training_curves.png": fig_training_curves,
            "episode_lengths.png": fig_lengths, "rollout_strip.png": fig_rollout}  # the last also draws
 # lambda_over_episode.png, from the same episode
 
