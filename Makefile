@@ -2,8 +2,10 @@
 PY        := .venv/bin/python
 STAMP     := .venv/.installed
 NOTEBOOKS := $(sort $(wildcard notebooks/*.ipynb))
+LECTURE   := notebooks/07_a_pad_in_one_sitting.ipynb
+TUTORIAL  := $(filter-out $(LECTURE),$(NOTEBOOKS))
 
-.PHONY: tutorial test lab bootstrap figures reproduce ablations clean
+.PHONY: tutorial lecture test lab bootstrap figures reproduce ablations clean
 
 bootstrap: $(STAMP)
 
@@ -14,11 +16,12 @@ $(STAMP): environment.txt pyproject.toml
 	$(PY) -m pip install --no-deps -e .
 	touch $(STAMP)
 
-# Execute every notebook in order, headless, into build/ (.ipynb with outputs + .html).
+# Execute notebooks 00-06 in order, headless, into build/ (.ipynb with outputs + .html); `make lecture`
+# runs 07, which trains a model from scratch (about 1.5 h on two cores).
 # pad_mini sets one torch thread per process where it plans or trains; evaluations use two worker processes.
-tutorial: $(STAMP)
+tutorial lecture: $(STAMP)
 	mkdir -p build
-	@for nb in $(NOTEBOOKS); do \
+	@for nb in $(if $(filter lecture,$@),$(LECTURE),$(TUTORIAL)); do \
 	  echo "== $$nb"; start=$$(date +%s); \
 	  $(PY) -m jupyter nbconvert --to notebook --execute --ExecutePreprocessor.timeout=-1 \
 	    --output-dir build "$$nb" || exit 1; \
