@@ -138,12 +138,14 @@ def acting(curve: dict, raw: bool = False) -> list[dict]:
 
 
 def curves(paths) -> dict:
-    """Several training seeds' curves of one method as arrays over their common snapshots:
+    """Several training seeds' curves of one method as arrays over their common points (each
+    snapshot, then the finished run where it was read):
     ``step`` (K,), ``minutes`` (S, K) and ``success`` (S, K) for S seeds (K: the points all seeds have)."""
+    key = lambda p: (p["step"], p["weights"] == "final")   # noqa: E731 (a finished run: after its snapshot)
     runs = [acting(json.loads(Path(p).read_text())) for p in paths]
-    common = sorted(set.intersection(*[{p["step"] for p in r} for r in runs])) if runs else []
-    pick = [[next(p for p in r if p["step"] == s) for s in common] for r in runs]
-    return dict(step=np.array(common), minutes=np.array([[p["wall_time_s"] / 60 for p in r] for r in pick]),
+    common = sorted(set.intersection(*[{key(p) for p in r} for r in runs])) if runs else []
+    pick = [[next(p for p in r if key(p) == k) for k in common] for r in runs]
+    return dict(step=np.array([k[0] for k in common]), minutes=np.array([[p["wall_time_s"] / 60 for p in r] for r in pick]),
                 success=np.array([[p["success"] for p in r] for r in pick]), seeds=len(runs))
 
 

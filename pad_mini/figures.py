@@ -760,7 +760,7 @@ def plot_success_against_time(curves: dict, axes=None):
             if c["seeds"] > 1:
                 sd = 100 * c["success"].std(0)
                 ax.fill_between(x, mean - sd, mean + sd, color=color, alpha=0.2, lw=0)
-    axes[0].set(xlabel="training wall time (min, two cores)", ylabel="success on the curve set (%)", ylim=(0, 100))
+    axes[0].set(xlabel="training wall time (min)", ylabel="success on the curve set (%)", ylim=(0, 100))
     axes[1].set(xlabel="gradient updates", xscale="log")
     axes[0].legend(loc="upper left")
     for ax in axes:

@@ -54,21 +54,21 @@ def test_lambda_against_steps_left_is_a_rank_correlation_over_successful_episode
 
 def _curve_file(path, points):
     """A curve file as pad_mini.curve writes it: (snapshot name, step, minutes, success) per point."""
-    pts = [dict(snapshot=n, weights="raw" if n.endswith("-raw.pt") else "planning", step=s, wall_time_s=60 * m,
+    pts = [dict(snapshot=n, weights="raw" if n.endswith("-raw.pt") else "final" if n == "x.pt" else "planning", step=s, wall_time_s=60 * m,
                 checkpoint_sha256=n, success=v, per_task={}, outcomes={}, read_s=1.0) for n, s, m, v in points]
     path.write_text(json.dumps(dict(run="x.pt", seed=2000, episodes_per_task=10, tasks=[1, 2, 3, 4, 5], points=pts)))
     return path
 
 
-def test_curves_average_seeds_over_the_snapshots_they_share_and_leave_raw_weights_out(tmp_path):
+def test_curves_average_seeds_over_the_points_they_share_keep_the_finished_run_and_leave_raw_weights_out(tmp_path):
     from pad_mini.curve import curves
 
     a = _curve_file(tmp_path / "a.json", [("step0000100.pt", 100, 1.0, 0.2), ("step0000100-raw.pt", 100, 1.0, 0.9),
-                                          ("step0000200.pt", 200, 2.0, 0.4), ("x.pt", 250, 2.6, 0.6)])
+                                          ("step0000200.pt", 200, 2.0, 0.4), ("x.pt", 200, 2.6, 0.6)])
     b = _curve_file(tmp_path / "b.json", [("step0000200.pt", 200, 3.0, 0.6), ("step0000100.pt", 100, 1.4, 0.0),
-                                          ("x.pt", 250, 3.4, 0.8)])
+                                          ("x.pt", 200, 3.4, 0.8)])
     c = curves([a, b])
-    np.testing.assert_array_equal(c["step"], [100, 200, 250])
+    np.testing.assert_array_equal(c["step"], [100, 200, 200])   # x.pt: the finished run, after its last snapshot
     np.testing.assert_allclose(c["success"].mean(0), [0.1, 0.5, 0.7])
     np.testing.assert_allclose(c["minutes"], [[1.0, 2.0, 2.6], [1.4, 3.0, 3.4]])
     assert c["seeds"] == 2
