@@ -38,17 +38,9 @@ def check_out(out: Path, resume: bool) -> None:
         raise FileExistsError(f"{out} exists: pass --resume to continue it, or choose a new --out")
     if resume and not out.exists():
         raise FileNotFoundError(f"{out} not found: there is nothing to resume (drop --resume to start it)")
-    if out.is_dir():
-        raise ValueError(f"--out {out} is a folder: give a file name such as {out / 'run.pt'}")
-    parent = out.parent
-    while not parent.exists():
-        parent = parent.parent
-    if not parent.is_dir():
-        raise ValueError(f"--out {out} lies inside {parent}, which is a file, not a folder")
-    import os
+    from .checks import check_out_file
 
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise ValueError(f"--out {out}: cannot create files under {parent} (not writable)")
+    check_out_file(out)
 
 
 def config_from_args(args):
