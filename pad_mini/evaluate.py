@@ -192,18 +192,11 @@ def default_workers(device) -> int:
 
 
 def check_device(device) -> None:
-    """Raise, before any worker starts, for a device this torch cannot plan on."""
-    import torch
+    """Raise, before any worker starts, for a device this torch cannot plan on (``checkpoint.default_device``)."""
+    from .checkpoint import default_device
 
-    if device is None:
-        return
-    try:
-        dev = torch.device(device)
-    except RuntimeError:
-        raise ValueError(f"--device {device!r} is not a device torch knows: give cpu, cuda or cuda:N") from None
-    if dev.type == "cuda" and (not torch.cuda.is_available() or (dev.index or 0) >= torch.cuda.device_count()):
-        raise ValueError(f"--device {device}: this torch sees {torch.cuda.device_count()} CUDA device(s); "
-                         "evaluate on the CPU with --device cpu")
+    if device is not None:
+        default_device(device)
 
 
 # -- one batch of episodes: the unit of work a worker process runs --------------------------

@@ -181,7 +181,7 @@ def test_evaluation_workers_share_the_gpus_round_robin_and_a_bad_device_is_refus
     assert worker_devices("cuda:1", 2, gpus=4) == ["cuda:1"] * 2                 # a named GPU is every worker's
     assert worker_devices("cpu", 2, gpus=4) == ["cpu", "cpu"]
     out = tmp_path / "r.json"
-    for device, words in (("tpu9", "not a device torch knows"), ("cuda:7", "CUDA device(s)")):
+    for device, words in (("tpu9", "is not a torch device"), ("cuda:7", "CUDA GPU(s)")):
         if device == "cuda:7" and torch.cuda.device_count() > 7:
             continue
         assert evaluate_main(["--checkpoint", str(tmp_path / "none.pt"), "--out", str(out), "--device", device]) == 2
