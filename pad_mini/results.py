@@ -20,7 +20,7 @@ import numpy as np
 
 from .evaluate import LIFTED, file_sha256, weights_sha256
 from .layout import TASK_IDS
-from .reproduce import paths
+from .runs import paths
 
 SEEDS = (0, 1, 2)   # the recipe's training seeds (data/experiments.md, "The recipes")
 PROTOCOL_EPISODES = 20   # per task (paper Sec. 5, OGBench)
