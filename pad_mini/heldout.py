@@ -14,6 +14,7 @@ about 20,000 rows and 5 MB per dataset.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -73,3 +74,19 @@ def describe(dataset: str, ds: dict) -> str:
     n = len(data.episode_bounds(ds))
     return (f"{n} held-out {dataset} episodes ({len(ds['observations']):,} rows; data seed {SEED}, episodes "
             f"{FIRST_EPISODE:,}-{FIRST_EPISODE + n - 1:,}: no model here was trained on them)")
+
+
+@dataclass
+class States:
+    """Raw rows of a few held-out episodes."""
+
+    obs: np.ndarray      # (N, S)
+    actions: np.ndarray  # (N, A)
+    bounds: np.ndarray   # (episodes, 2) first and one-past-last row of each episode
+    source: str          # where they came from
+
+
+def states(dataset: str, episodes: int | None = None) -> States:
+    """The first ``episodes`` held-out episodes of ``dataset`` as ``States`` (what notebooks 04-05 plan from)."""
+    ds = load(dataset, episodes)
+    return States(ds["observations"], ds["actions"], data.episode_bounds(ds), describe(dataset, ds))

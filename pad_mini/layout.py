@@ -5,6 +5,7 @@ TASK_IDS = (1, 2, 3, 4, 5)
 TASK_NAMES = {1: "task1_horizontal", 2: "task2_vertical1", 3: "task3_vertical2",
               4: "task4_diagonal1", 5: "task5_diagonal2"}
 OBS_DIM, ACTION_DIM = 28, 5
+FPS = 20  # the env runs at 20 Hz: one step is 0.05 s (its control_timestep)
 SUCCESS_RADIUS_M = 0.04  # cube centre within 4 cm of the target (0.4 in observation units)
 
 # The 28-d observation (OGBench ``cube_env.py``; xyz are ``(p - [0.425, 0, 0]) * 10``).

@@ -139,7 +139,7 @@ def reproduce(dataset: str, seed: int = 0, eval_seed: int = 0, threads: int | No
     stage(n, f"learning curve -> {p['curve']}", n)
     import matplotlib.pyplot as plt
 
-    from .figures import plot_training_curve  # plotting only here: the method never imports it
+    from .draw_results import plot_training_curve  # plotting only here: the method never imports it
 
     fig = plot_training_curve(p["checkpoint"].with_suffix(".log.jsonl"), cfg.train, title=p["checkpoint"].stem)
     fig.savefig(p["curve"], dpi=110, bbox_inches="tight")

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
-FPS = 20  # cube-single runs at 20 Hz (control_timestep 0.05 s)
+from .layout import FPS
 
 
 def side_by_side(goal_frame: np.ndarray, frame: np.ndarray) -> np.ndarray:

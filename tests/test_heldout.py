@@ -3,7 +3,6 @@ import numpy as np
 import pytest
 
 from pad_mini import data, heldout
-from pad_mini.figures import held_out_states
 
 DATASETS = sorted(data.KINDS)
 
@@ -45,7 +44,7 @@ def test_loading_fewer_episodes_and_bad_requests():
     ds = heldout.load("cube-single-noisy-v0", episodes=3)
     assert len(data.episode_bounds(ds)) == 3 and len(ds["observations"]) == 3 * data.EPISODE_ROWS
     assert ds["valids"][-1] == 0
-    states = held_out_states("cube-single-play-v0", 2)
+    states = heldout.states("cube-single-play-v0", 2)
     assert states.obs.shape == (2 * data.EPISODE_ROWS, 28) and "held-out" in states.source
     with pytest.raises(ValueError, match="between 1 and 20"):
         heldout.load("cube-single-play-v0", episodes=21)
@@ -59,11 +58,11 @@ def test_missing_files_name_the_command(tmp_path):
 
 
 def test_what_notebook_01_says_about_coverage_holds_on_the_shipped_episodes():
-    from pad_mini import plots
+    from pad_mini import draw
 
     obs = {k: heldout.load(f"cube-single-{k}-v0")["observations"] for k in ("play", "noisy")}
-    box = {k: plots.coverage_fraction(o, "cube", 20, plots.SAMPLING_BOX_XY_M) for k, o in obs.items()}
-    panel = {k: plots.coverage_fraction(o, "cube") for k, o in obs.items()}
+    box = {k: draw.coverage_fraction(o, "cube", 20, draw.SAMPLING_BOX_XY_M) for k, o in obs.items()}
+    panel = {k: draw.coverage_fraction(o, "cube") for k, o in obs.items()}
     assert min(box.values()) > 0.9                                      # nearly every cell of the box
     assert max(panel.values()) < 2 / 3                                  # fewer than two thirds of the panel
-    assert plots.outside_fraction(obs["noisy"]) > plots.outside_fraction(obs["play"])  # noisy spills further
+    assert draw.outside_fraction(obs["noisy"]) > draw.outside_fraction(obs["play"])  # noisy spills further

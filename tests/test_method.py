@@ -9,9 +9,9 @@ import torch
 import torch.nn.functional as F
 
 from pad_mini import data as data_mod
-from pad_mini import figures as fg
 from pad_mini.checkpoint import FORMAT, load_models, load_raw
 from pad_mini.config import PaDConfig, Phase, TrainConfig, one_phase, preset
+from pad_mini.draw_planning import lambda_to_steps, steps_to_lambda
 from pad_mini.model import InverseDynamics, PaD
 from pad_mini.normalize import Normalizer
 from pad_mini.refine import refine
@@ -44,14 +44,14 @@ def test_goal_index_of_every_noisy_phase_reaches_the_windows_and_the_figures(sma
         assert int(w.G.min()) == lo and int(w.G.max()) == mc.horizon
         assert torch.equal(w.goal, obs[w.index + w.G * mc.stride])                 # the state G latents ahead
         assert torch.equal(w.goal, w.future[torch.arange(len(w.G)), w.G - 1])
-        steps = fg.lambda_to_steps(w.lam.numpy(), cfg, ph)                          # unrounded G, in env steps
+        steps = lambda_to_steps(w.lam.numpy(), cfg, ph)                             # unrounded G, in env steps
         assert np.abs(steps - mc.stride * w.G.numpy()).max() <= mc.stride / 2 + 1e-9
-        np.testing.assert_allclose(fg.steps_to_lambda(steps, cfg, ph), w.lam.numpy(), atol=1e-6)
-    assert fg.lambda_to_steps(0, cfg) == mc.stride * 1 and fg.lambda_to_steps(1, cfg) == mc.stride * mc.horizon
-    assert fg.steps_to_lambda(mc.stride, cfg) == 0.0
-    assert fg.lambda_to_steps(0, cfg, cfg.train.phases[0]) == mc.stride * mc.max_past
+        np.testing.assert_allclose(steps_to_lambda(steps, cfg, ph), w.lam.numpy(), atol=1e-6)
+    assert lambda_to_steps(0, cfg) == mc.stride * 1 and lambda_to_steps(1, cfg) == mc.stride * mc.horizon
+    assert steps_to_lambda(mc.stride, cfg) == 0.0
+    assert lambda_to_steps(0, cfg, cfg.train.phases[0]) == mc.stride * mc.max_past
     play = preset("cpu-play")
-    assert fg.lambda_to_steps(0, play) == play.model.stride * play.model.max_past
+    assert lambda_to_steps(0, play) == play.model.stride * play.model.max_past
 
 
 def test_goal_weight_and_first_weight_multiply_where_the_goal_is_the_first_latent():
