@@ -127,7 +127,7 @@ def test_bfloat16_second_order_gradients_match_float32():
     from pad_mini.model import PaD
     from pad_mini.normalize import Normalizer
     from pad_mini.relabel import Windows
-    from pad_mini.train import pad_loss
+    from pad_mini.loss import pad_loss
 
     cfg = preset("tiny")
     m = cfg.model

@@ -12,11 +12,12 @@ from pad_mini import data as data_mod
 from pad_mini.checkpoint import FORMAT, load_models, load_raw
 from pad_mini.config import PaDConfig, Phase, TrainConfig, one_phase, preset
 from pad_mini.draw_planning import lambda_to_steps, steps_to_lambda
+from pad_mini.loss import encode_windows, latent_loss, loss_stats, pad_loss
 from pad_mini.model import InverseDynamics, PaD
 from pad_mini.normalize import Normalizer
 from pad_mini.refine import refine
 from pad_mini.relabel import WindowSampler, corrupt, goal_index, goal_lo
-from pad_mini.train import encode_windows, latent_loss, loss_stats, make_optimizers, pad_loss
+from pad_mini.train import make_optimizers
 
 SHIPPED = Path(__file__).resolve().parents[1] / "data" / "checkpoints"
 

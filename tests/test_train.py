@@ -10,7 +10,8 @@ from pad_mini.checkpoint import config_of, load_models, load_raw
 from pad_mini.config import Phase, one_phase, preset
 from pad_mini.refine import refine
 from pad_mini.relabel import corrupt
-from pad_mini.train import encode_windows, main, train
+from pad_mini.loss import encode_windows
+from pad_mini.train import main, train
 
 
 def test_a_few_hundred_steps_learn_to_denoise_and_rank(tiny_checkpoint):
@@ -137,7 +138,7 @@ def test_nan_loss_stops_with_the_step_and_keeps_the_checkpoint(small_dataset, tm
 
 def test_first_weight_weighs_the_first_future_latent(capsys):
     """first_weight=1 is the paper's plain smooth-L1 mean; w > 1 moves the loss toward position 1."""
-    from pad_mini.train import latent_loss
+    from pad_mini.loss import latent_loss
 
     z_clean = torch.zeros(2, 4, 3)                                           # (B, H, D)
     z = torch.zeros(2, 4, 3)
@@ -156,7 +157,7 @@ def test_goal_weight_weighs_each_windows_goal_latent(small_dataset, capsys):
     """goal_weight w weighs, per window, the latent at its goal's position (G - 1, Sec. 4.3) w times
     each other one; the position pad_loss gives is where the sampler put the goal state."""
     from pad_mini.relabel import goal_index
-    from pad_mini.train import latent_loss
+    from pad_mini.loss import latent_loss
 
     z_clean = torch.zeros(2, 4, 3)                                           # (B, H, D)
     z = torch.zeros(2, 4, 3)

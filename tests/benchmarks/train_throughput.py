@@ -5,7 +5,7 @@
 For each preset, in one run (so the ratios hold on a shared machine):
 - the old path (every Transformer block over every token) against the new (the last block computes
   only the position the energy is read at), one thread;
-- samples/s of ``pad_mini.train.pad_loss`` + backward + AdamW step with 1 torch thread and with 2;
+- samples/s of ``pad_mini.loss.pad_loss`` + backward + AdamW step with 1 torch thread and with 2;
 - the same batch split over two processes with one thread each, gradients averaged by
   ``pad_mini.distributed.average_gradients`` over gloo, the path ``torchrun`` takes on GPUs;
 - the achieved FLOP/s (``torch.utils.flop_counter``) as a fraction of a 2048^3 matmul's FLOP/s
@@ -26,7 +26,7 @@ from pad_mini.config import preset
 from pad_mini.model import PaD
 from pad_mini.normalize import Normalizer
 from pad_mini.relabel import Windows, goal_index
-from pad_mini.train import pad_loss
+from pad_mini.loss import pad_loss
 
 
 class _NoModuleTracking:
