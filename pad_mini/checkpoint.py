@@ -6,6 +6,8 @@ A checkpoint is one dict: ``format``, ``config`` (``PaDConfig.to_dict()``), the 
 """
 from __future__ import annotations
 
+import hashlib
+import json
 import os
 from pathlib import Path
 
@@ -80,3 +82,35 @@ def load_models(path, device=None):
     except RuntimeError as e:
         raise ValueError(f"{path}: weights do not match its config {cfg.name!r}: {e}") from None
     return cfg, model.eval(), idm.eval(), Normalizer.from_state_dict(ckpt["normalizer"]), ckpt
+
+
+# -- fingerprints: what a result records of the checkpoint it read ----------------------------
+WEIGHT_KEYS = ("model", "idm", "normalizer", "policy", "nets")   # what plans or acts: PaD, GCBC, GCIQL
+
+
+def weights_sha256(ckpt: dict) -> str:
+    """16 hex digits of a SHA-256 over the weights a checkpoint plans or acts with, not its config,
+    step or optimizer state: a shipped file and the run it was written from share it."""
+    h = hashlib.sha256()
+
+    def feed(name: str, v) -> None:
+        if isinstance(v, dict):
+            for k in sorted(v):
+                feed(f"{name}.{k}", v[k])
+            return
+        h.update(name.encode())
+        if isinstance(v, torch.Tensor):
+            v = v.detach().cpu().contiguous()
+            h.update(f"{v.dtype}{tuple(v.shape)}".encode() + v.reshape(-1).view(torch.uint8).numpy().tobytes())
+        else:
+            h.update(json.dumps(v).encode())
+
+    for key in WEIGHT_KEYS:
+        if key in ckpt:
+            feed(key, ckpt[key])
+    return h.hexdigest()[:16]
+
+
+def file_sha256(path) -> str:
+    """16 hex digits of a SHA-256 over a file's bytes (what a result's ``checkpoint_sha256`` holds)."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]

@@ -1,5 +1,5 @@
-"""How many CPU cores are free (the default for evaluation workers and training threads), and
-stopping the worker processes that use them."""
+"""How many CPU cores are free (the default for evaluation workers and training threads), the device
+each evaluation worker plans on, and stopping the worker processes that use them."""
 from __future__ import annotations
 
 import os
@@ -31,3 +31,45 @@ def stop_workers_on_sigterm() -> None:
     ``with Pool`` blocks and ``finally`` clauses terminate the spawn workers. Python's default
     kills the parent alone and leaves its workers running until their current batch ends."""
     signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(128 + signum))
+
+
+def torch_threads(n: int | None) -> None:
+    """Set torch's threads in this process to ``n`` (None: leave them as they are)."""
+    import torch
+
+    if n is not None:
+        torch.set_num_threads(n)
+
+
+def worker_devices(device, workers: int, gpus: int | None = None) -> list:
+    """The device each of ``workers`` processes plans on: ``cuda`` (or None where CUDA is present)
+    with several GPUs visible spreads them round-robin, worker i on ``cuda:(i mod gpus)``; any
+    other device is every worker's."""
+    import torch
+
+    if device is None and torch.cuda.is_available():
+        device = "cuda"
+    if str(device) != "cuda":
+        return [device] * workers
+    if gpus is None:
+        gpus = torch.cuda.device_count()
+    return [f"cuda:{i % gpus}" for i in range(workers)] if gpus > 1 else [device] * workers
+
+
+def default_workers(device) -> int:
+    """Evaluation processes when ``--workers`` is not given: the free cores, at most two on a CPU
+    (each process plans there too); on a GPU the planner waits on the simulators, so every free core
+    runs one."""
+    from .checkpoint import default_device
+
+    if default_device(device).type == "cuda":
+        return free_cores(at_most=os.cpu_count() or 1)
+    return free_cores()
+
+
+def check_device(device) -> None:
+    """Raise, before any worker starts, for a device this torch cannot plan on (``checkpoint.default_device``)."""
+    from .checkpoint import default_device
+
+    if device is not None:
+        default_device(device)

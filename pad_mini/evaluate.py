@@ -17,7 +17,6 @@ and stays as it was until the new result is complete.
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import multiprocessing as mp
 import subprocess
@@ -28,8 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
+from .checkpoint import file_sha256, weights_sha256
 from .checks import check_out_dir, check_out_file, check_seed, warn_threads
-from .cores import free_cores, stop_workers_on_sigterm, usable_cores
+from .cores import (check_device, default_workers, stop_workers_on_sigterm, torch_threads, usable_cores,
+                    worker_devices)
 from .layout import CONTACT, CUBE_XYZ, DATASETS, EFFECTOR_XYZ, TASK_IDS, TASK_NAMES
 from .seeding import derive_seed
 
@@ -105,39 +106,6 @@ def run_episodes(agent, env_name: str, task: int, seeds: list[int], video: bool 
     return recs, frames
 
 
-WEIGHT_KEYS = ("model", "idm", "normalizer", "policy", "nets")   # what plans or acts: PaD, GCBC, GCIQL
-
-
-def weights_sha256(ckpt: dict) -> str:
-    """16 hex digits of a SHA-256 over the weights a checkpoint plans or acts with, not its config,
-    step or optimizer state: a shipped file and the run it was written from share it."""
-    import torch
-
-    h = hashlib.sha256()
-
-    def feed(name: str, v) -> None:
-        if isinstance(v, dict):
-            for k in sorted(v):
-                feed(f"{name}.{k}", v[k])
-            return
-        h.update(name.encode())
-        if isinstance(v, torch.Tensor):
-            v = v.detach().cpu().contiguous()
-            h.update(f"{v.dtype}{tuple(v.shape)}".encode() + v.reshape(-1).view(torch.uint8).numpy().tobytes())
-        else:
-            h.update(json.dumps(v).encode())
-
-    for key in WEIGHT_KEYS:
-        if key in ckpt:
-            feed(key, ckpt[key])
-    return h.hexdigest()[:16]
-
-
-def file_sha256(path) -> str:
-    """16 hex digits of a SHA-256 over a file's bytes (what a result's ``checkpoint_sha256`` holds)."""
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
-
-
 def git_commit() -> str:
     """The commit of the code that ran (``unknown`` outside a git checkout)."""
     try:
@@ -154,49 +122,6 @@ def checkpoint_env(ckpt: dict) -> str:
         raise ValueError(f"cannot tell the env from the checkpoint's dataset {ckpt.get('dataset')!r}: "
                          f"pass --env, one of {DATASETS}")
     return name
-
-
-def torch_threads(n: int | None) -> None:
-    import torch
-
-    if n is not None:
-        torch.set_num_threads(n)
-
-
-def worker_devices(device, workers: int, gpus: int | None = None) -> list:
-    """The device each of ``workers`` processes plans on: ``cuda`` (or None where CUDA is present)
-    with several GPUs visible spreads them round-robin, worker i on ``cuda:(i mod gpus)``; any
-    other device is every worker's."""
-    import torch
-
-    if device is None and torch.cuda.is_available():
-        device = "cuda"
-    if str(device) != "cuda":
-        return [device] * workers
-    if gpus is None:
-        gpus = torch.cuda.device_count()
-    return [f"cuda:{i % gpus}" for i in range(workers)] if gpus > 1 else [device] * workers
-
-
-def default_workers(device) -> int:
-    """Evaluation processes when ``--workers`` is not given: the free cores, at most two on a CPU
-    (each process plans there too); on a GPU the planner waits on the simulators, so every free core
-    runs one."""
-    import os
-
-    from .checkpoint import default_device
-
-    if default_device(device).type == "cuda":
-        return free_cores(at_most=os.cpu_count() or 1)
-    return free_cores()
-
-
-def check_device(device) -> None:
-    """Raise, before any worker starts, for a device this torch cannot plan on (``checkpoint.default_device``)."""
-    from .checkpoint import default_device
-
-    if device is not None:
-        default_device(device)
 
 
 # -- one batch of episodes: the unit of work a worker process runs --------------------------

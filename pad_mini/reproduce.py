@@ -81,7 +81,8 @@ def reproduce(dataset: str, seed: int = 0, eval_seed: int = 0, threads: int | No
     (-1: a ninth of the run) and read them on the curve set (``pad_mini.curve``). ``device``: where
     training and planning run (None: CUDA when present, else the CPU)."""
     from .curve import default_every, read_curve
-    from .evaluate import check_device, default_workers, evaluate, write_result
+    from .cores import check_device, default_workers
+    from .evaluate import evaluate, write_result
     from .train import train
 
     if dataset not in RECIPES:

@@ -18,7 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .evaluate import LIFTED, file_sha256, weights_sha256
+from .checkpoint import file_sha256, weights_sha256
+from .evaluate import LIFTED
 from .layout import TASK_IDS
 from .runs import paths
 

@@ -174,7 +174,8 @@ def test_precision_is_a_setting_checked_before_any_work(synthetic_dataset, tmp_p
 
 
 def test_evaluation_workers_share_the_gpus_round_robin_and_a_bad_device_is_refused(tmp_path, capsys):
-    from pad_mini.evaluate import main as evaluate_main, worker_devices
+    from pad_mini.cores import worker_devices
+    from pad_mini.evaluate import main as evaluate_main
 
     assert worker_devices("cuda", 5, gpus=2) == ["cuda:0", "cuda:1", "cuda:0", "cuda:1", "cuda:0"]
     assert worker_devices("cuda", 3, gpus=1) == ["cuda"] * 3

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from pad_mini import Agent
-from pad_mini.evaluate import evaluate, file_sha256, main as evaluate_main, weights_sha256
+from pad_mini.checkpoint import file_sha256, weights_sha256
+from pad_mini.evaluate import evaluate, main as evaluate_main
 
 REPO = Path(__file__).parents[1]
 FAST = dict(num_candidates=8, replan_every=8, progress=False)   # a tiny read: seconds
