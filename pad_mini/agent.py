@@ -19,7 +19,7 @@ import torch
 from .checkpoint import load_models
 from .checks import check_seed
 from .gcdataset import check_finite
-from .planner import Plan, Planner
+from .planner import Plan, Planner, past_rows
 
 
 class BatchAgent:
@@ -49,7 +49,7 @@ class BatchAgent:
     def _past(self, i: int) -> torch.Tensor:
         """The strided past window of env i: states t-(P-1)s ... t, the current one last."""
         h = list(self.hist[i])
-        idx = list(range(len(h) - 1, -1, -self.stride))[: self.max_past][::-1]
+        idx = past_rows(len(h) - 1, self.stride, self.max_past)
         return torch.as_tensor(np.stack([h[j] for j in idx]), dtype=torch.float32)  # (P, S)
 
     def act(self, obs: np.ndarray, active=None) -> np.ndarray:

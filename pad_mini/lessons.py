@@ -24,6 +24,7 @@ import torch
 from .draw import KINDS, TASK_XY_M, kind_of
 from .heldout import States
 from .layout import CUBE_XYZ, FPS, SUCCESS_RADIUS_M, TASK_NAMES
+from .planner import pad_past, past_rows
 
 
 # ----------------------------------------------------------------------------------------------
@@ -72,7 +73,7 @@ def encode(planner, obs: np.ndarray, batch: int = 8192) -> np.ndarray:
 
 def past_window(obs: np.ndarray, t: int, stride: int, max_past: int, first_row: int = 0) -> np.ndarray:
     """The strided past of row t: states t-(P-1)s, ..., t-s, t inside its episode -> (P, S)."""
-    return obs[[t - k * stride for k in range(max_past - 1, -1, -1) if t - k * stride >= first_row]]
+    return obs[past_rows(t, stride, max_past, first_row)]
 
 
 def find_moving_segment(states: States, span: int, stride: int, max_past: int, settle: int = 4) -> dict:
@@ -123,8 +124,6 @@ def landscape_sweep(planner, states: States, segment: dict, n_starts: int = 5):
 
     Returns ``(plan, starts (E,) rows, steps_left (E,))`` (steps the demonstrator still needed).
     """
-    from .planner import pad_past
-
     s, P = planner.model.cfg.stride, planner.model.cfg.max_past
     starts = np.unique(np.round(np.linspace(segment["t_first"], max(segment["t_first"], segment["t_arrive"] - s),
                                             n_starts)).astype(int))

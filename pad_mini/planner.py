@@ -35,6 +35,12 @@ class Plan:
                     self.z_past[i:i + 1])
 
 
+def past_rows(t: int, stride: int, max_past: int, first: int = 0) -> list[int]:
+    """The rows of row t's strided past, t-(P_max-1)s, ..., t-s, t, those at or after ``first``
+    (an episode's first row); ``pad_past`` edge-pads a shorter past."""
+    return [t - k * stride for k in range(max_past - 1, -1, -1) if t - k * stride >= first]
+
+
 def pad_past(past: torch.Tensor, max_past: int) -> torch.Tensor:
     """Left-pad a past window (E, P, ...) to P_max by repeating its earliest entry, as in training."""
     P = past.shape[1]

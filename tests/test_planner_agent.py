@@ -10,7 +10,7 @@ from pad_mini import Agent
 from pad_mini.agent import load_batch_agent
 from pad_mini.checkpoint import load_models
 from pad_mini.evaluate import evaluate, main as evaluate_main, run_episodes
-from pad_mini.planner import pad_past
+from pad_mini.planner import pad_past, past_rows
 
 SHIPPED = sorted(Path(__file__).parents[1].glob("data/checkpoints/pad_cpu_cube-single-*.pt"))
 
@@ -38,6 +38,12 @@ def test_past_padding_repeats_the_earliest_state():
     past = torch.arange(2.0)[None, :, None]  # (1, 2, 1)
     assert pad_past(past, 4).flatten().tolist() == [0.0, 0.0, 0.0, 1.0]
     assert pad_past(torch.arange(6.0)[None, :, None], 4).flatten().tolist() == [2.0, 3.0, 4.0, 5.0]
+
+
+def test_past_rows_are_strided_back_from_t_and_stay_in_the_episode():
+    assert past_rows(10, 3, 4) == [1, 4, 7, 10]
+    assert past_rows(10, 3, 4, first=5) == [7, 10]    # rows before the episode's first are left out
+    assert past_rows(1, 3, 4) == [1]                  # pad_past edge-pads it to P_max
 
 
 
