@@ -157,15 +157,19 @@ def main(argv=None) -> int:
     ap.add_argument("--weights", default="planning", help="planning (default), raw (an EMA run's trained "
                                                           "weights) or both")
     ap.add_argument("--workers", type=int, default=None)
-    ap.add_argument("--steps", type=int, nargs="+", default=None,
-                    help="read only the snapshots of these updates (and not the finished run)")
+    ap.add_argument("--steps", nargs="+", default=None, metavar="N|final",
+                    help="read only the snapshots of these updates, and the finished run if 'final' is among them")
     args = ap.parse_args(argv)
     stop_workers_on_sigterm()
     try:
         if args.workers is not None and args.workers < 1:
             raise ValueError(f"--workers must be at least 1, got {args.workers}")
+        steps = None if args.steps is None else [s for s in args.steps if s != "final"]
+        if steps and not all(s.isdigit() for s in steps):
+            raise ValueError(f"--steps takes update counts and 'final', got {' '.join(args.steps)}")
         curve = read_curve(args.checkpoint, args.out, args.episodes, weights=args.weights, workers=args.workers,
-                           final=args.steps is None, steps=args.steps)
+                           final=args.steps is None or "final" in args.steps,
+                           steps=None if steps is None else [int(s) for s in steps])
     except (FileNotFoundError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -116,8 +116,9 @@ def plot_success_against_time(curves: dict, axes=None):
         for ax, x in ((axes[0], c["minutes"].mean(0)), (axes[1], c["step"])):
             ax.plot(x, mean, "o-", color=color, label=label, ms=4)
             if c["seeds"] > 1:
-                sd = 100 * c["success"].std(0)
+                sd = 100 * c["success"].std(0, ddof=1)                # as the results table (results.mean_std)
                 ax.fill_between(x, mean - sd, mean + sd, color=color, alpha=0.2, lw=0)
+                ax.errorbar(x, mean, yerr=sd, fmt="none", color=color, capsize=3, lw=1)   # a lone point too
     axes[0].set(xlabel="training wall time (min)", ylabel="success on the curve set (%)", ylim=(0, 100))
     axes[1].set(xlabel="gradient updates", xscale="log")
     axes[0].legend(loc="upper left")
