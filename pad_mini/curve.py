@@ -122,7 +122,7 @@ def read_curve(out, result=None, episodes: int = CURVE_EPISODES, tasks=TASK_IDS,
                                for k, v in res["per_task"].items()},
                      read_s=round(time.time() - t0, 1))
         curve["points"].append(point)
-        curve["points"].sort(key=lambda p: (p["weights"] == "raw", p["step"]))
+        curve["points"].sort(key=lambda p: (p["snapshot"].endswith("-raw.pt"), p["step"], p["weights"] == "final"))
         write_result(curve, result, partial)
         if progress:
             print(f"    {f.name}: {point['success']:.0%} at update {point['step']} "

@@ -40,16 +40,16 @@ def free_port() -> int:
 def one_update(trainer, windows: Windows, beta, eps, part: slice) -> None:
     """``trainer.train_step`` on ``windows[part]`` corrupted by ``beta[part]``, ``eps[part]``: the
     same windows and noise whether one process takes the whole batch or two take halves."""
-    import pad_mini.train as train_mod
+    import pad_mini.loss as loss_mod
 
     w = Windows(*(getattr(windows, f)[part] for f in Windows.__dataclass_fields__))
     trainer.sampler.sample = lambda *a, **k: w
-    real = train_mod.corrupt
-    train_mod.corrupt = lambda z, gen: (mix_noise(z, beta[part, None, None], eps[part]), beta[part])
+    real = loss_mod.corrupt
+    loss_mod.corrupt = lambda z, gen: (mix_noise(z, beta[part, None, None], eps[part]), beta[part])
     try:
         trainer.train_step()
     finally:
-        train_mod.corrupt = real
+        loss_mod.corrupt = real
 
 
 def _worker(rank: int, port: int, folder: str) -> None:

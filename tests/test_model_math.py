@@ -5,6 +5,7 @@ from dataclasses import replace
 import pytest
 import torch
 
+import pad_mini.loss
 import pad_mini.planner
 import pad_mini.refine
 import pad_mini.train
@@ -155,7 +156,7 @@ def test_planning_step_keeps_no_graph():
 
 
 def test_same_refinement_function_in_training_and_planning(monkeypatch, tiny_checkpoint, small_dataset, tmp_path):
-    assert pad_mini.train.refine is pad_mini.refine.refine is pad_mini.planner.refine
+    assert pad_mini.loss.refine is pad_mini.refine.refine is pad_mini.planner.refine
     calls = []
     original = pad_mini.refine.refine_step
 
