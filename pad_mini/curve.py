@@ -1,7 +1,7 @@
 """Success against training time: a run's snapshots read in closed loop on the curve set.
 
     python -m pad_mini.train ... --curve           # keep weights every ninth of the run, then read them
-    python -m pad_mini.curve data/checkpoints/NAME.pt [--episodes 10] [--weights both]
+    python -m pad_mini.curve data/checkpoints/NAME.pt [--episodes 10] [--weights both] [--finish-g N]
 
 A run trained with ``--curve`` keeps its planning weights every few updates in ``NAME.snapshots/``
 (``pad_mini.train.Trainer.snapshot``). Each is read with the OGBench protocol's five tasks on the
@@ -9,7 +9,9 @@ A run trained with ``--curve`` keeps its planning weights every few updates in `
 1000), ``CURVE_EPISODES`` episodes per task; the finished run (after g's final steps) is the last
 point. The points go to ``NAME-curve.json`` beside the checkpoint, one per snapshot with its
 update, training wall time and per-episode outcomes; a read that is stopped resumes point by point.
-Baselines that keep snapshots in the same layout (``pad_mini.baselines --snapshot-every``) are read
+With ``--finish-g N`` each snapshot is first given N steps of g alone on its frozen encoder
+(``pad_mini.finish``), so a point reads what a run stopped there would ship. Baselines that keep
+snapshots in the same layout (``pad_mini.baselines --snapshot-every``) are read
 the same way.
 """
 from __future__ import annotations
@@ -61,14 +63,17 @@ def _sha(path: Path) -> str:
 
 def read_curve(out, result=None, episodes: int = CURVE_EPISODES, tasks=TASK_IDS, weights: str = "planning",
                workers: int | None = None, progress: bool = True, final: bool = True, steps=None,
-               device=None) -> dict:
+               device=None, finish_g: int = 0) -> dict:
     """Read every snapshot of the run ``out`` (only those of the updates in ``steps`` if given; with
     ``final``, the finished checkpoint too) on the curve set; write and return the curve (``result``,
-    default ``NAME-curve.json``). ``device``: where the planner runs (``pad_mini.evaluate.evaluate``)."""
+    default ``NAME-curve.json``). ``device``: where the planner runs (``pad_mini.evaluate.evaluate``).
+    ``finish_g``: read each snapshot after that many steps of g on its encoder (``pad_mini.finish``;
+    the finished run is read as it is)."""
     import torch
 
     from .checkpoint import load_raw
     from .evaluate import evaluate, write_result
+    from .finish import finish, finished_path
 
     out = Path(out)
     result = Path(result) if result is not None else curve_path(out)
@@ -76,6 +81,8 @@ def read_curve(out, result=None, episodes: int = CURVE_EPISODES, tasks=TASK_IDS,
         raise ValueError(f"episodes must be at least 1, got {episodes}")
     if weights not in ("planning", "raw", "both"):
         raise ValueError(f"weights must be planning, raw or both, got {weights!r}")
+    if finish_g < 0:
+        raise ValueError(f"finish_g must be >= 0 (0: read the snapshots as they are), got {finish_g}")
     files = snapshots(out, weights)
     if steps is not None:
         files = [f for f in files if int(f.stem[4:11]) in set(steps)]
@@ -84,16 +91,24 @@ def read_curve(out, result=None, episodes: int = CURVE_EPISODES, tasks=TASK_IDS,
     if not files:
         raise FileNotFoundError(f"{snapshot_dir(out)} holds no snapshots: train with --curve")
     setting = dict(seed=CURVE_SEED, episodes_per_task=episodes, tasks=list(tasks))
+    if finish_g:
+        setting["finish_g"] = finish_g           # absent: snapshots read as they are (files before it)
     curve = dict(run=str(out), **setting, points=[])
     if result.exists():
         old = json.loads(result.read_text())
-        if {k: old.get(k) for k in setting} != setting:
-            raise ValueError(f"{result} holds a curve read with {({k: old.get(k) for k in setting})}, not "
-                             f"{setting}: choose another result file or delete it")
+        keys = [*setting, "finish_g"]
+        if any(old.get(k) != setting.get(k) for k in keys):
+            raise ValueError(f"{result} holds a curve read with {({k: old.get(k) for k in keys})}, not "
+                             f"{({k: setting.get(k) for k in keys})}: choose another result file or delete it")
         curve = old
     done = {p["checkpoint_sha256"] for p in curve["points"]}
     workers = free_cores() if workers is None else workers
     for f in files:
+        if finish_g and f != out:
+            name = f"{finished_path(f, finish_g).parent.name}/{f.name}"
+            f = finish(f, finish_g, progress=progress)          # kept: a second read finds it done
+        else:
+            name = f.name
         sha = _sha(f)
         if sha in done:
             continue
@@ -114,7 +129,7 @@ def read_curve(out, result=None, episodes: int = CURVE_EPISODES, tasks=TASK_IDS,
         res = evaluate(f, episodes=episodes, tasks=tasks, seed=CURVE_SEED, workers=workers, partial=partial,
                        progress=progress, device=device)
         kind = "final" if f == out else torch.load(f, map_location="cpu", weights_only=False).get("weights")
-        point = dict(snapshot=f.name, weights=kind,
+        point = dict(snapshot=name, weights=kind,
                      step=res["train_step"], wall_time_s=res["train_wall_time_s"], checkpoint_sha256=sha,
                      success=res["overall_success"],
                      per_task={k: v["success_rate"] for k, v in res["per_task"].items()},
@@ -125,7 +140,7 @@ def read_curve(out, result=None, episodes: int = CURVE_EPISODES, tasks=TASK_IDS,
         curve["points"].sort(key=lambda p: (p["snapshot"].endswith("-raw.pt"), p["step"], p["weights"] == "final"))
         write_result(curve, result, partial)
         if progress:
-            print(f"    {f.name}: {point['success']:.0%} at update {point['step']} "
+            print(f"    {name}: {point['success']:.0%} at update {point['step']} "
                   f"({point['wall_time_s'] / 60:.0f} min of training; read in {point['read_s'] / 60:.1f} min)",
                   flush=True)
     return curve
@@ -159,17 +174,22 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--steps", nargs="+", default=None, metavar="N|final",
                     help="read only the snapshots of these updates, and the finished run if 'final' is among them")
+    ap.add_argument("--finish-g", type=int, default=0, metavar="N",
+                    help="first train g N steps alone on each snapshot's encoder, as a run stopped there would "
+                         "(kept in NAME.snapshots/gN/)")
     args = ap.parse_args(argv)
     stop_workers_on_sigterm()
     try:
         if args.workers is not None and args.workers < 1:
             raise ValueError(f"--workers must be at least 1, got {args.workers}")
+        if args.finish_g < 0:
+            raise ValueError(f"--finish-g must be >= 0 (0: read the snapshots as they are), got {args.finish_g}")
         steps = None if args.steps is None else [s for s in args.steps if s != "final"]
         if steps and not all(s.isdigit() for s in steps):
             raise ValueError(f"--steps takes update counts and 'final', got {' '.join(args.steps)}")
         curve = read_curve(args.checkpoint, args.out, args.episodes, weights=args.weights, workers=args.workers,
                            final=args.steps is None or "final" in args.steps,
-                           steps=None if steps is None else [int(s) for s in steps])
+                           steps=None if steps is None else [int(s) for s in steps], finish_g=args.finish_g)
     except (FileNotFoundError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
