@@ -279,16 +279,15 @@ def _cpu_noisy() -> PaDConfig:
 
 
 def _lecture_play() -> PaDConfig:
-    """A play model a learner trains in one sitting (about 45 minutes on two cores): the play
-    architecture, one cosine decay over 9K updates at 1e-3 -> 1e-4 then 3K at 2e-4 -> 2e-5 with the
-    first planned latent weighted 24x (the recipe's last phase), an EMA of the weights (decay 0.999)
-    that plans, and 3,000 final steps of g on encoded and refined latents (g is the cheapest part to
-    train and the one a short run leaves furthest behind). Trained on 400 play episodes
-    (``data/README.md``)."""
+    """A play model a learner trains in one sitting (about 40 minutes on two cores): the play
+    architecture, one cosine decay over 9K updates at 1e-3 -> 1e-4, then 6,000 final steps of g on
+    encoded and refined latents (g is the cheapest part to train and the one a short run leaves
+    furthest behind). Trained on 400 play episodes (``data/README.md``). ``data/experiments.md``
+    ("Fewer planner updates, more steps of g", "The EMA lever") has the runs that chose it over 12K
+    updates with 3,000 steps of g (45-54 minutes) and over an EMA of the weights."""
     play = _cpu_play()
-    phases = (Phase(9_000, 1e-3, 1e-4), Phase(3_000, 2e-4, 2e-5, first_weight=24.0))
     return replace(play, name="lecture-play",
-                   train=replace(play.train, phases=phases, idm_final_steps=3000, ema_decay=0.999))
+                   train=replace(play.train, phases=(Phase(9_000, 1e-3, 1e-4),), idm_final_steps=6000))
 
 
 def _tiny() -> PaDConfig:

@@ -182,15 +182,13 @@ def main(argv=None) -> int:
     try:
         if args.workers is not None and args.workers < 1:
             raise ValueError(f"--workers must be at least 1, got {args.workers}")
-        if args.finish_g < 0:
-            raise ValueError(f"--finish-g must be >= 0 (0: read the snapshots as they are), got {args.finish_g}")
         steps = None if args.steps is None else [s for s in args.steps if s != "final"]
         if steps and not all(s.isdigit() for s in steps):
             raise ValueError(f"--steps takes update counts and 'final', got {' '.join(args.steps)}")
         curve = read_curve(args.checkpoint, args.out, args.episodes, weights=args.weights, workers=args.workers,
                            final=args.steps is None or "final" in args.steps,
                            steps=None if steps is None else [int(s) for s in steps], finish_g=args.finish_g)
-    except (FileNotFoundError, ValueError) as e:
+    except (FileNotFoundError, ValueError, FloatingPointError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     print(f"{len(curve['points'])} points -> {args.out or curve_path(args.checkpoint)}")

@@ -28,3 +28,18 @@ def seed_everything(seed: int, env=None) -> np.random.Generator:
     if env is not None:
         env.reset(seed=seed)
     return np.random.default_rng(seed)
+
+
+def rng_bytes(gen: torch.Generator) -> bytes:
+    """A generator's state as bytes, which ``torch.load``'s ``map_location`` leaves alone."""
+    return gen.get_state().numpy().tobytes()
+
+
+def rng_state(saved) -> torch.Tensor:
+    """The CPU ByteTensor ``Generator.set_state`` takes, from ``rng_bytes`` or from the tensor that
+    files written before the device work hold (loaded on whatever device ``map_location`` named)."""
+    if isinstance(saved, (bytes, bytearray)):
+        return torch.frombuffer(bytearray(saved), dtype=torch.uint8)
+    if saved.is_meta:
+        raise ValueError("the checkpoint's generator state was loaded on the meta device: load it on a real one")
+    return saved.to("cpu", torch.uint8)

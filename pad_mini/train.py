@@ -1,29 +1,17 @@
 """Training as inference (Alg. 1) and the inverse dynamics model (Sec. 4.5): ``Trainer`` runs the
-losses of ``pad_mini.loss`` over the recipe's phases, with resume, snapshots and Ctrl-C.
-
-CLI::
-
-    python -m pad_mini.train --dataset data/datasets/cube-single-play-v0.npz --preset cpu-play \\
-        --out data/checkpoints/NAME.pt [--seed 0] [--resume]
-
-    torchrun --nproc_per_node=N -m pad_mini.train --preset paper --dataset ... --out ... [--device cuda]
-
-The log (one JSON object per line) goes to ``NAME.log.jsonl`` beside the checkpoint. Under
-``torchrun`` the processes train data-parallel (``pad_mini.distributed``): the batch is split over
-them and rank 0 writes the checkpoint and the log.
+losses of ``pad_mini.loss`` over the recipe's phases, with resume, snapshots and Ctrl-C; ``train``
+is the entry point for notebooks and tests, ``python -m pad_mini.train`` the command line
+(``pad_mini.train_cli``). The log (one JSON object per line) goes to ``NAME.log.jsonl`` beside the
+checkpoint; under ``torchrun`` rank 0 writes both (``pad_mini.distributed``).
 """
 from __future__ import annotations
 
-import argparse
 import json
 import math
-import os
 import signal
 import sys
 import time
 import warnings
-from contextlib import nullcontext
-from dataclasses import replace
 from pathlib import Path
 
 import torch
@@ -31,86 +19,15 @@ import torch
 from . import data as data_mod
 from . import distributed as dist_mod
 from .checkpoint import FORMAT, config_of, load_raw, save_atomic
-from .config import PRECISIONS, PaDConfig, one_phase, preset
-from .cores import free_cores
+from .config import PaDConfig
 from .curve import snapshot_dir
 from .loss import encode_windows, idm_loss, idm_refined_loss, loss_stats, pad_loss
 from .model import PaD, InverseDynamics
 from .normalize import Normalizer
 from .relabel import WindowSampler
-from .seeding import derive_seed
-
-
-def make_optimizers(model: PaD, idm: InverseDynamics, cfg: PaDConfig):
-    """AdamW on f, E, p and eta (App. B) with ``TrainConfig.weight_decay``; with ``decay_exempt`` (the cpu
-    presets, not App. B) eta, biases, norm gains and E's positional table sit in a group without decay.
-    The learning rate is set before every update from ``TrainConfig.lr_at`` (cosine per phase). g: Adam."""
-    tc = cfg.train
-    decay, no_decay = [], []
-    for name, p in model.named_parameters():
-        exempt = tc.decay_exempt and (p.ndim < 2 or name == "energy.pos")
-        (no_decay if exempt else decay).append(p)
-    groups = [{"params": decay, "weight_decay": tc.weight_decay}]
-    if no_decay:
-        groups.append({"params": no_decay, "weight_decay": 0.0})
-    opt = torch.optim.AdamW(groups, lr=tc.phases[0].lr)
-    return opt, torch.optim.Adam(idm.parameters(), lr=tc.idm_lr)
-
-
-def ema_of(module: torch.nn.Module) -> torch.optim.swa_utils.AveragedModel:
-    """A copy of ``module`` that ``ema_update`` averages (torch's ``AveragedModel``: the copy and
-    its count ``n_averaged``, kept on the CPU)."""
-    return torch.optim.swa_utils.AveragedModel(module)
-
-
-@torch.no_grad()
-def ema_update(ema: torch.optim.swa_utils.AveragedModel, module: torch.nn.Module, decay: float) -> None:
-    """An exponential moving average, warmed up so that early copies do not remember the
-    initialisation: the first update copies, the one after n updates takes
-    avg <- d avg + (1 - d) current with d = min(decay, (1 + n) / (10 + n)). What
-    ``AveragedModel.update_parameters`` does with that average, with n read on the host: its own
-    reads of a count kept beside the weights wait for the GPU at every update."""
-    n = int(ema.n_averaged)                                             # a CPU tensor: no device sync
-    avg, cur = list(ema.module.parameters()), [p.detach() for p in module.parameters()]
-    if n == 0:
-        torch._foreach_copy_(avg, cur)
-    else:
-        torch._foreach_lerp_(avg, cur, 1 - min(decay, (1 + float(n)) / (10 + float(n))))
-    for b_avg, b in zip(ema.module.buffers(), module.buffers()):        # buffers follow the model
-        b_avg.copy_(b)
-    ema.n_averaged += 1
-
-
-def rng_bytes(gen: torch.Generator) -> bytes:
-    """A generator's state as bytes, which ``torch.load``'s ``map_location`` leaves alone."""
-    return gen.get_state().numpy().tobytes()
-
-
-def rng_state(saved) -> torch.Tensor:
-    """The CPU ByteTensor ``Generator.set_state`` takes, from ``rng_bytes`` or from the tensor that
-    files written before the device work hold (loaded on whatever device ``map_location`` named)."""
-    if isinstance(saved, (bytes, bytearray)):
-        return torch.frombuffer(bytearray(saved), dtype=torch.uint8)
-    if saved.is_meta:
-        raise ValueError("the checkpoint's generator state was loaded on the meta device: load it on a real one")
-    return saved.to("cpu", torch.uint8)
-
-
-def precision_context(precision: str, device: torch.device):
-    """The autocast context a training forward runs in: bfloat16 (``TrainConfig.precision``), else none.
-    TF32 matmuls ('tf32', and 'bfloat16' for what autocast leaves in float32) are set process-wide."""
-    if precision != "float32" and device.type == "cuda":
-        torch.backends.cuda.matmul.allow_tf32 = torch.backends.cudnn.allow_tf32 = True
-    if precision == "tf32" and device.type != "cuda":
-        raise ValueError(f"precision 'tf32' sets CUDA's TF32 matmuls; on {device} train in float32 or bfloat16")
-    if precision == "bfloat16":
-        from .planner import cpu_has_bf16
-
-        if device.type == "cpu" and not cpu_has_bf16():
-            raise ValueError("this CPU has no native bfloat16 matmuls (AVX512-BF16 or AMX): autocast would "
-                             "emulate them, slower than float32; train with --precision float32")
-        return lambda: torch.autocast(device.type, dtype=torch.bfloat16)
-    return nullcontext
+from .optim import ema_of, ema_update, make_optimizers, precision_context
+from .runfiles import RunLock, run_files
+from .seeding import derive_seed, rng_bytes, rng_state
 
 
 class Interrupted(Exception):
@@ -432,53 +349,6 @@ def threading_main() -> bool:
     return threading.current_thread() is threading.main_thread()
 
 
-class RunLock:
-    """``NAME.lock`` beside a checkpoint while a run writes it: a second run on the same ``--out``
-    is refused (a lock whose process has died is taken over)."""
-
-    def __init__(self, out):
-        self.path = Path(out).with_name(Path(out).name + ".lock")
-
-    def __enter__(self):
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        for _ in range(2):
-            try:
-                fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
-            except FileExistsError:
-                try:
-                    pid = int(self.path.read_text() or 0)
-                except (OSError, ValueError):
-                    pid = 0
-                if pid and _alive(pid):
-                    raise FileExistsError(f"another run (pid {pid}) is writing {self.path.with_suffix('')}: "
-                                          "wait for it or choose another --out") from None
-                self.path.unlink(missing_ok=True)        # stale: its process is gone
-                continue
-            os.write(fd, str(os.getpid()).encode())
-            os.close(fd)
-            return self
-        raise FileExistsError(f"cannot take the lock {self.path}")
-
-    def __exit__(self, *exc):
-        self.path.unlink(missing_ok=True)
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
-def run_files(out) -> list[Path]:
-    """Everything a run writes beside ``out``: the checkpoint, its log, its snapshots."""
-    out = Path(out)
-    return [p for p in (out, out.with_suffix(".log.jsonl"), snapshot_dir(out)) if p.exists()]
-
-
 def train(cfg: PaDConfig, dataset, out, seed: int = 0, resume: bool = False, device=None,
           stop_at: int | None = None, progress: bool = True, callback=None, threads: int | None = 1,
           overwrite: bool = False, snapshot_every: int = 0, world: dist_mod.World = dist_mod.World()) -> Trainer:
@@ -526,97 +396,7 @@ def train(cfg: PaDConfig, dataset, out, seed: int = 0, resume: bool = False, dev
     return tr
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m pad_mini.train", description="Train PaD (Alg. 1) and g.")
-    ap.add_argument("--dataset", required=True, type=Path)
-    ap.add_argument("--preset", default="cpu-play", help="cpu-play, cpu-noisy, paper or tiny (pad_mini/config.py)")
-    ap.add_argument("--out", required=True, type=Path)
-    ap.add_argument("--steps", type=int, default=None,
-                    help="gradient updates of a single-phase preset (paper, tiny; default: the preset's)")
-    ap.add_argument("--batch-size", type=int, default=None)
-    ap.add_argument("--lr", type=float, default=None, help="peak learning rate (default: the preset's)")
-    ap.add_argument("--lr-min", type=float, default=None, help="end of the cosine decay (default: the preset's)")
-    ap.add_argument("--refine-steps", type=int, default=None,
-                    help="T in training (Alg. 1); planning uses the same T, as in the paper")
-    ap.add_argument("--no-projector", action="store_true", help="the projector ablation (Table 4)")
-    ap.add_argument("--seed", type=int, default=0, help="initialisation and window draws")
-    ap.add_argument("--resume", action="store_true", help="continue the run stored in --out")
-    ap.add_argument("--overwrite", action="store_true", help="replace the run stored in --out (and its log)")
-    ap.add_argument("--ema-decay", type=float, default=None,
-                    help="average the weights that plan with this decay (default: the preset's; 0: none)")
-    ap.add_argument("--curve", type=int, nargs="?", const=-1, default=None, metavar="EVERY",
-                    help="keep the weights every EVERY updates (default: a ninth of the run) and read "
-                         "each on the curve set after training (pad_mini.curve)")
-    ap.add_argument("--stop-at", type=int, default=None, help="stop (with a checkpoint) at this step")
-    ap.add_argument("--threads", type=int, default=None,
-                    help="torch CPU threads (default: 2 where two cores are free, else 1)")
-    ap.add_argument("--device", default=None,
-                    help="cpu, cuda or cuda:N (default: CUDA when present); under torchrun cuda is each "
-                         "process's GPU, cuda:LOCAL_RANK")
-    ap.add_argument("--precision", default=None, choices=PRECISIONS,
-                    help="float32 (default); on CUDA tf32 (TF32 matmuls) or bfloat16 (autocast)")
-    args = ap.parse_args(argv)
-    world = dist_mod.World()
-    try:
-        world = dist_mod.from_env()
-        cfg = preset(args.preset)
-        phase = {k: v for k, v in dict(steps=args.steps, lr=args.lr, lr_min=args.lr_min).items() if v is not None}
-        if phase and len(cfg.train.phases) > 1:
-            raise ValueError(f"preset {cfg.name!r} trains in {len(cfg.train.phases)} phases of its own "
-                             f"({cfg.train.steps} updates): --steps, --lr and --lr-min set single-phase runs; "
-                             "stop it early with --stop-at N")
-        if args.lr is not None and args.lr_min is None:
-            phase["lr_min"] = min(cfg.train.phases[0].lr_min, args.lr)
-        over = {k: v for k, v in dict(batch_size=args.batch_size, refine_steps=args.refine_steps,
-                                      ema_decay=args.ema_decay, precision=args.precision).items() if v is not None}
-        cfg = replace(cfg, train=replace(one_phase(cfg.train, **phase) if phase else cfg.train, **over))
-        if args.refine_steps is not None:  # Sec. 5: the same T at inference
-            cfg = replace(cfg, plan=replace(cfg.plan, refine_steps=args.refine_steps))
-        if args.no_projector:
-            cfg = replace(cfg, model=replace(cfg.model, use_projector=False))
-        if args.threads is not None and args.threads < 1:
-            raise ValueError(f"--threads must be at least 1, got {args.threads}")
-        from .checks import check_out_file, warn_threads
+if __name__ == "__main__":   # python -m pad_mini.train: the command line lives in train_cli
+    from pad_mini.train_cli import main
 
-        warn_threads(args.threads)
-        check_out_file(args.out)
-        if args.resume and args.overwrite:
-            raise ValueError("--resume continues the run in --out and --overwrite replaces it: choose one")
-        if not 0 <= args.seed < 2**63:
-            raise ValueError(f"--seed must be in [0, 2**63), got {args.seed}")
-        from .curve import default_every
-        every = 0 if args.curve is None else default_every(cfg.train.steps) if args.curve == -1 else args.curve
-        if every < 0:
-            raise ValueError(f"--curve EVERY must be a positive number of updates, got {args.curve}")
-        if cfg.train.batch_size % world.size:
-            raise ValueError(f"--batch-size {cfg.train.batch_size} does not split over {world.size} processes: "
-                             f"give a multiple of {world.size}")
-        device = dist_mod.device_for(world, args.device)
-        if device.type == "cuda" and not torch.cuda.is_available():
-            raise ValueError(f"--device {args.device}: this torch sees no CUDA device (torch.cuda.is_available() "
-                             "is False); train on the CPU with --device cpu")
-        precision_context(cfg.train.precision, device)    # an unsupported precision fails before any work
-        dist_mod.init(world, device)
-        threads = args.threads or max(1, free_cores() // world.size)    # processes share the free cores
-        tr = train(cfg, args.dataset, args.out, args.seed, args.resume, device, args.stop_at, threads=threads,
-                   overwrite=args.overwrite, snapshot_every=every, world=world, progress=world.main)
-        if every and tr.step >= cfg.train.steps and world.main:
-            from .curve import read_curve
-
-            read_curve(args.out)
-    except Interrupted as e:
-        print(f"interrupted: {e}", file=sys.stderr)
-        return 130
-    except (FileNotFoundError, FileExistsError, ValueError, FloatingPointError) as e:
-        print(f"error: {e}" if world.size == 1 else f"error (rank {world.rank}): {e}", file=sys.stderr)
-        return 2
-    finally:
-        dist_mod.close(world)
-    if world.main:
-        print(f"saved {args.out} at step {tr.step} ({tr.model.num_parameters():,} parameters, "
-              f"{tr.wall / 60:.1f} min of training{f' on {world.size} processes' if world.size > 1 else ''})")
-    return 0
-
-
-if __name__ == "__main__":
     sys.exit(main())

@@ -9,7 +9,7 @@ import pytest
 from pad_mini import Agent
 from pad_mini.data import main as data_main
 from pad_mini.evaluate import main as evaluate_main
-from pad_mini.train import main as train_main
+from pad_mini.train_cli import main as train_main
 
 REPO = Path(__file__).parents[1]
 

@@ -80,7 +80,9 @@ def test_the_generator_state_loads_whatever_map_location_is(synthetic_dataset, t
     once made it a CUDA tensor that Generator.set_state refused); files holding the old tensor
     resume too; a state that cannot be restored is one line and exit status 2."""
     from pad_mini.checkpoint import load_raw
-    from pad_mini.train import Trainer, main, rng_state
+    from pad_mini.seeding import rng_state
+    from pad_mini.train import Trainer
+    from pad_mini.train_cli import main
 
     out = tmp_path / "r.pt"
     tr = train(short_cfg(), synthetic_dataset, out, progress=False, stop_at=3)
@@ -163,7 +165,7 @@ def test_bfloat16_second_order_gradients_match_float32():
 
 
 def test_precision_is_a_setting_checked_before_any_work(synthetic_dataset, tmp_path, capsys):
-    from pad_mini.train import main
+    from pad_mini.train_cli import main
 
     with pytest.raises(ValueError, match="precision must be one of"):
         replace(preset("tiny").train, precision="fp16")

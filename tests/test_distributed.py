@@ -131,7 +131,7 @@ def test_a_two_process_run_resumes_exactly(two_processes):
 def test_torchrun_trains_resumes_and_refuses_another_world_size(tmp_path):
     """The README's command on two CPU processes: ``torchrun --nproc_per_node=2 -m pad_mini.train``."""
     from pad_mini.checkpoint import load_raw
-    from pad_mini.train import main
+    from pad_mini.train_cli import main
 
     data = tmp_path / "cube-single-play-v0.npz"
     write_synthetic(data)

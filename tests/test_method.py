@@ -17,7 +17,7 @@ from pad_mini.model import InverseDynamics, PaD
 from pad_mini.normalize import Normalizer
 from pad_mini.refine import refine
 from pad_mini.relabel import WindowSampler, corrupt, goal_index, goal_lo
-from pad_mini.train import make_optimizers
+from pad_mini.optim import make_optimizers
 
 SHIPPED = Path(__file__).resolve().parents[1] / "data" / "checkpoints"
 
@@ -117,7 +117,7 @@ def test_the_schedule_is_phases_only():
     with pytest.raises(ValueError, match="non-empty tuple of Phase"):
         TrainConfig(phases=())
     lecture = preset("lecture-play").train
-    assert lecture.ema_decay == 0.999 and lecture.steps == 12_000
+    assert lecture.ema_decay == 0.0 and lecture.steps == 9_000 and lecture.idm_final_steps == 6_000
 
 
 def test_the_paper_preset_is_appendix_b_where_it_is_explicit():

@@ -143,7 +143,7 @@ def test_data_generate_checks_seed_and_out_before_generating(flags, says, a_file
 
 
 def test_train_checks_its_out_before_loading_anything(small_dataset, a_file, capsys):
-    from pad_mini.train import main as train_main
+    from pad_mini.train_cli import main as train_main
 
     assert train_main(["--dataset", str(small_dataset), "--preset", "tiny", "--out", str(a_file / "x.pt")]) == 2
     err = one_error_line(capsys)
@@ -296,7 +296,7 @@ def test_data_info_and_load_report_a_nan_dataset(nan_dataset, capsys):
 
 
 def test_training_on_a_nan_dataset_names_the_dataset(nan_dataset, tmp_path, capsys):
-    from pad_mini.train import main as train_main
+    from pad_mini.train_cli import main as train_main
 
     out = tmp_path / "run.pt"
     assert train_main(["--dataset", str(nan_dataset), "--preset", "tiny", "--out", str(out)]) == 2

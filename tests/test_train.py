@@ -11,7 +11,8 @@ from pad_mini.config import Phase, one_phase, preset
 from pad_mini.refine import refine
 from pad_mini.relabel import corrupt
 from pad_mini.loss import encode_windows
-from pad_mini.train import main, train
+from pad_mini.train import train
+from pad_mini.train_cli import main
 
 
 def test_a_few_hundred_steps_learn_to_denoise_and_rank(tiny_checkpoint):

@@ -10,6 +10,8 @@ For each preset, in one run (so the ratios hold on a shared machine):
   ``pad_mini.distributed.average_gradients`` over gloo, the path ``torchrun`` takes on GPUs;
 - the achieved FLOP/s (``torch.utils.flop_counter``) as a fraction of a 2048^3 matmul's FLOP/s
   measured in the same run, one thread;
+- with ``--bf16``: the same step under bfloat16 autocast (``TrainConfig.precision``), two threads,
+  against float32 on two threads (where the CPU has native bfloat16 matmuls);
 - with ``--profile``: torch.profiler's table of one step, sorted by self CPU time (where the double
   backward's time goes).
 """
@@ -75,8 +77,9 @@ def fake_windows(cfg, B: int, seed: int = 0) -> Windows:
 class Step:
     """One update of Alg. 1 as ``Trainer.train_step`` does it (pad_loss, backward, clip, AdamW)."""
 
-    def __init__(self, cfg, B: int, seed: int = 0, old_path: bool = False):
+    def __init__(self, cfg, B: int, seed: int = 0, old_path: bool = False, bf16: bool = False):
         torch.manual_seed(0)
+        self.bf16 = bf16
         self.cfg, self.model = cfg, PaD(cfg)
         if old_path:
             use_full_energy(self.model)
@@ -86,8 +89,9 @@ class Step:
 
     def __call__(self, reduce=None):
         tc = self.cfg.train
-        loss = pad_loss(self.model, self.norm, self.w, self.gen, tc.refine_steps,
-                        tc.phases[-1]).loss                 # the recipe's last phase: its loss weights
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=self.bf16):
+            loss = pad_loss(self.model, self.norm, self.w, self.gen, tc.refine_steps,
+                            tc.phases[-1]).loss             # the recipe's last phase: its loss weights
         self.opt.zero_grad(set_to_none=True)
         loss.backward()
         if reduce is not None:
@@ -137,6 +141,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--presets", nargs="+", default=["cpu-play", "cpu-noisy"])
     ap.add_argument("--reps", type=int, default=5)
+    ap.add_argument("--bf16", action="store_true", help="also time the step under bfloat16 autocast, two threads")
     ap.add_argument("--profile", action="store_true", help="print torch.profiler's table of one step")
     a = ap.parse_args()
     peak = matmul_peak()
@@ -155,6 +160,15 @@ def main():
         print(f"{name:8s} batch {B} T={cfg.train.refine_steps}: {B / t1:6.1f} samples/s one thread "
               f"({flops / t1 / 1e9:.1f} GFLOP/s = {flops / t1 / peak:.0%} of matmul); "
               f"{B / t2:6.1f} two threads ({t1 / t2:.2f}x); {B / tp:6.1f} two gloo processes ({t1 / tp:.2f}x)")
+        if a.bf16:
+            from pad_mini.planner import cpu_has_bf16
+
+            torch.set_num_threads(2)
+            t16 = timeit(Step(cfg, B, bf16=True), a.reps)
+            t32 = timeit(step, a.reps)                     # float32 again, beside it
+            torch.set_num_threads(1)
+            print(f"{name:8s} two threads: float32 {B / t32:6.1f} samples/s, bfloat16 autocast {B / t16:6.1f} "
+                  f"({t32 / t16:.2f}x; native bfloat16 matmuls: {cpu_has_bf16()})")
         if a.profile:
             from torch.profiler import ProfilerActivity, profile
 
