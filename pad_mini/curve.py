@@ -137,7 +137,7 @@ def read_curve(out, result=None, episodes: int = CURVE_EPISODES, tasks=TASK_IDS,
                                for k, v in res["per_task"].items()},
                      read_s=round(time.time() - t0, 1))
         curve["points"].append(point)
-        curve["points"].sort(key=lambda p: (p["snapshot"].endswith("-raw.pt"), p["step"], p["weights"] == "final"))
+        curve["points"].sort(key=lambda p: (is_raw(p), p["step"], p["weights"] == "final"))
         write_result(curve, result, partial)
         if progress:
             print(f"    {name}: {point['success']:.0%} at update {point['step']} "
@@ -146,10 +146,15 @@ def read_curve(out, result=None, episodes: int = CURVE_EPISODES, tasks=TASK_IDS,
     return curve
 
 
+def is_raw(point: dict) -> bool:
+    """An EMA run's un-averaged weights, read as they are (given g's final steps, they act)."""
+    return point["snapshot"].endswith("-raw.pt") and not str(point.get("weights")).endswith("+g")
+
+
 def acting(curve: dict, raw: bool = False) -> list[dict]:
-    """The points of the weights that act (planning weights, the finished run, a baseline's snapshots),
-    or with ``raw`` those of an EMA run's un-averaged weights, in update order."""
-    return sorted((p for p in curve["points"] if p["snapshot"].endswith("-raw.pt") == raw), key=lambda p: p["step"])
+    """The points of the weights that act (planning weights, the finished run, finished snapshots, a
+    baseline's snapshots), or with ``raw`` those of an EMA run's un-averaged weights, in update order."""
+    return sorted((p for p in curve["points"] if is_raw(p) == raw), key=lambda p: p["step"])
 
 
 def curves(paths) -> dict:

@@ -14,6 +14,7 @@ import math
 from pathlib import Path
 
 import matplotlib.pyplot as plt
+from matplotlib.ticker import FuncFormatter
 import numpy as np
 
 from .draw import COLORS, kind_of
@@ -121,6 +122,9 @@ def plot_success_against_time(curves: dict, axes=None):
                 ax.errorbar(x, mean, yerr=sd, fmt="none", color=color, capsize=3, lw=1)   # a lone point too
     axes[0].set(xlabel="training wall time (min)", ylabel="success on the curve set (%)", ylim=(0, 100))
     axes[1].set(xlabel="gradient updates", xscale="log")
+    every = FuncFormatter(lambda x, _: f"{x:,.0f}" if x > 0 and round(x / 10 ** math.floor(math.log10(x))) in (1, 2, 3, 5) else "")
+    axes[1].xaxis.set_major_formatter(every)
+    axes[1].xaxis.set_minor_formatter(every)          # 1, 2, 3, 5 per decade: labels that do not overlap
     axes[0].legend(loc="upper left")
     for ax in axes:
         ax.grid(alpha=0.3)
