@@ -8,7 +8,8 @@ dataset directory (HOME points at a temporary folder holding links to the split)
 both logs are averaged over blocks of ``--block`` updates before they are compared.
 
     python tests/benchmarks/gciql_against_ogbench.py --dataset data/datasets/400ep/cube-single-play-v0.npz \
-        --impls ../ogbench/impls --jax-python ../jaxenv/bin/python --steps 3000 --out gciql-vs-ogbench.json
+        --impls ../ogbench/impls --jax-python ../jaxenv/bin/python --steps 3000 --block 500 --log-every 100 \
+        --spread-seed 1 --out gciql-vs-ogbench.json
 """
 from __future__ import annotations
 
@@ -78,14 +79,14 @@ def run_ogbench(args, env_name: str, work: Path) -> tuple[list[dict], float]:
     return rows, wall
 
 
-def run_ours(args, work: Path) -> tuple[list[dict], float]:
+def run_ours(args, work: Path, seed: int) -> tuple[list[dict], float]:
     from pad_mini.gciql import GCIQLConfig, default_alpha, train_gciql
 
     cfg = GCIQLConfig(steps=args.steps, batch_size=args.batch_size, log_every=args.log_every,
                       alpha=default_alpha(args.dataset))
-    out = work / "ours" / "gciql.pt"
+    out = work / f"ours-seed{seed}" / "gciql.pt"
     t0 = time.time()
-    train_gciql(cfg, args.dataset, out, seed=args.seed, threads=args.threads)
+    train_gciql(cfg, args.dataset, out, seed=seed, threads=args.threads)
     wall = time.time() - t0
     rows = [json.loads(line) for line in out.with_suffix(".log.jsonl").read_text().splitlines() if line.strip()]
     return [r for r in rows if "value_loss" in r], wall
@@ -101,6 +102,8 @@ def main(argv=None) -> int:
     ap.add_argument("--log-every", type=int, default=100)
     ap.add_argument("--block", type=int, default=500, help="updates each compared mean covers")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--spread-seed", type=int, default=None,
+                    help="also train this package's GCIQL with this seed: the spread between seeds to judge a gap by")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--out", type=Path, required=True)
     args = ap.parse_args(argv)
@@ -115,10 +118,13 @@ def main(argv=None) -> int:
     env_name = args.dataset.stem                                       # cube-single-play-v0
     with tempfile.TemporaryDirectory() as tmp:
         theirs, wall_theirs = run_ogbench(args, env_name, Path(tmp))
-        ours, wall_ours = run_ours(args, Path(tmp))
+        ours, wall_ours = run_ours(args, Path(tmp), args.seed)
+        other = None if args.spread_seed is None else run_ours(args, Path(tmp), args.spread_seed)[0]
     a, b = block_means(theirs, args.block, args.steps), block_means(ours, args.block, args.steps)
     result = dict(dataset=str(args.dataset), steps=args.steps, batch_size=args.batch_size, seed=args.seed,
                   block=args.block, ogbench=a, pad_mini=b, wall_s=dict(ogbench=wall_theirs, pad_mini=wall_ours))
+    if other is not None:
+        result[f"pad_mini_seed{args.spread_seed}"] = block_means(other, args.block, args.steps)
     args.out.write_text(json.dumps(result, indent=1) + "\n")
     print(f"| updates | " + " | ".join(f"{k} (OGBench / here)" for k in KEYS.values()) + " |")
     print("|---" * (len(KEYS) + 1) + "|")
@@ -126,6 +132,11 @@ def main(argv=None) -> int:
         print(f"| {end - args.block + 1}-{end} | "
               + " | ".join(f"{a[end].get(k, float('nan')):.4g} / {b[end].get(k, float('nan')):.4g}" for k in KEYS.values())
               + " |")
+    if other is not None:
+        c = result[f"pad_mini_seed{args.spread_seed}"]
+        print(f"this package, seed {args.spread_seed}: " + "; ".join(
+            f"{end - args.block + 1}-{end} " + ", ".join(f"{k} {c[end].get(k, float('nan')):.4g}" for k in KEYS.values())
+            for end in c))
     print(f"wall time: OGBench {wall_theirs / 60:.1f} min, here {wall_ours / 60:.1f} min (same machine, one after the other)")
     return 0
 
