@@ -27,6 +27,7 @@ import numpy as np
 
 from .cores import free_cores, stop_workers_on_sigterm
 from .layout import TASK_IDS
+from .runfiles import snapshot_dir
 
 CURVE_SEED = 2000      # disjoint from seed 0 (reported) and 1000 (selection set): pad_mini.evaluate.episode_seed
 CURVE_EPISODES = 10    # per task: 50 episodes a point, one standard error about 7 points at 50 %
@@ -35,12 +36,6 @@ CURVE_EPISODES = 10    # per task: 50 episodes a point, one standard error about
 def default_every(steps: int) -> int:
     """A ninth of the run, rounded to 500 updates (at least 1)."""
     return max(1, round(steps / 9 / 500) * 500) if steps >= 4500 else max(1, steps // 9)
-
-
-def snapshot_dir(out) -> Path:
-    """Where a run keeps the weights it had every few updates: ``NAME.snapshots/`` beside ``NAME.pt``."""
-    out = Path(out)
-    return out.with_name(out.stem + ".snapshots")
 
 
 def curve_path(out) -> Path:

@@ -5,7 +5,13 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from .curve import snapshot_dir
+
+
+def snapshot_dir(out) -> Path:
+    """Where a run keeps the weights it had every few updates: ``NAME.snapshots/`` beside ``NAME.pt``
+    (PaD's and the baselines' runs alike; ``pad_mini.curve`` reads them)."""
+    out = Path(out)
+    return out.with_name(out.stem + ".snapshots")
 
 
 class RunLock:

@@ -24,15 +24,10 @@ from pathlib import Path
 from . import data as data_mod
 from .checkpoint import load_raw, save_atomic
 from .gcdataset import check_finite
+from .runfiles import snapshot_dir
 
 RESUMABLE_KEYS = ("optimizer", "rng")   # what a weights-only file (a snapshot) lacks
 FREE_ON_RESUME = ("steps", "log_every", "checkpoint_minutes")   # settings a resume may change
-
-
-def snapshot_dir(out) -> Path:
-    """``NAME.snapshots/`` beside ``NAME.pt`` (the layout of PaD's snapshots, read by the curve)."""
-    out = Path(out)
-    return out.with_name(out.stem + ".snapshots")
 
 
 def load_dataset(path) -> dict:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 import math
 import signal
-import sys
+import threading
 import time
 import warnings
 from pathlib import Path
@@ -20,13 +20,12 @@ from . import data as data_mod
 from . import distributed as dist_mod
 from .checkpoint import FORMAT, config_of, load_raw, save_atomic
 from .config import PaDConfig
-from .curve import snapshot_dir
 from .loss import encode_windows, idm_loss, idm_refined_loss, loss_stats, pad_loss
 from .model import PaD, InverseDynamics
 from .normalize import Normalizer
 from .relabel import WindowSampler
 from .optim import ema_of, ema_update, make_optimizers, precision_context
-from .runfiles import RunLock, run_files
+from .runfiles import RunLock, run_files, snapshot_dir
 from .seeding import derive_seed, rng_bytes, rng_state
 
 
@@ -298,7 +297,7 @@ class Trainer:
                                   "--resume to continue")
 
         handlers = {}
-        if threading_main():
+        if threading.current_thread() is threading.main_thread():   # signal.signal works there only
             for sig in (signal.SIGINT, signal.SIGTERM):
                 handlers[sig] = signal.signal(sig, lambda n, f: stop.append(signal.Signals(n).name))
         try:
@@ -340,13 +339,6 @@ class Trainer:
 
 
 NEVER = 2 ** 62   # Trainer.first_bad while every loss was finite
-
-
-def threading_main() -> bool:
-    """Signal handlers can be set only from the main thread (a notebook kernel's is)."""
-    import threading
-
-    return threading.current_thread() is threading.main_thread()
 
 
 def train(cfg: PaDConfig, dataset, out, seed: int = 0, resume: bool = False, device=None,
@@ -396,7 +388,7 @@ def train(cfg: PaDConfig, dataset, out, seed: int = 0, resume: bool = False, dev
     return tr
 
 
-if __name__ == "__main__":   # python -m pad_mini.train: the command line lives in train_cli
-    from pad_mini.train_cli import main
+if __name__ == "__main__":   # python -m pad_mini.train runs the command line, which imports this module
+    import runpy
 
-    sys.exit(main())
+    runpy.run_module("pad_mini.train_cli", run_name="__main__", alter_sys=True)

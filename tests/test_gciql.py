@@ -15,7 +15,7 @@ from pad_mini.gcbc import GCBCConfig, GCBCRun
 from pad_mini.gcdataset import GoalMix, GoalSampler
 from pad_mini.gciql import (GCActor, GCIQLConfig, GCIQLNets, GCIQLRun, actor_loss, expectile_loss, gciql_update,
                             load_gciql_agent, train_gciql)
-from pad_mini.runner import snapshot_dir
+from pad_mini.runfiles import snapshot_dir
 
 EPISODES, ROWS = 4, 1001
 TINY = dict(actor_hidden=(32,), value_hidden=(32, 32), batch_size=16, log_every=1)
