@@ -78,7 +78,7 @@ class Phase:
         _check(self.goal_min is None or self.goal_min >= 1, f"a phase's goal_min must be >= 1, got {self.goal_min!r}")
 
 
-PRECISIONS = ("float32", "tf32", "bfloat16")
+PRECISIONS = ("float32", "tf32", "bfloat16", "auto")
 
 
 @dataclass
@@ -105,7 +105,8 @@ class TrainConfig:
                                       # then plan and ship (0: none, the paper); warmed up as
                                       # min(decay, (1 + n) / (10 + n)) after n updates
     precision: str = "float32"        # 'float32'; on CUDA 'tf32' (TF32 matmuls) or 'bfloat16' (autocast,
-                                      # TF32 for the rest; also on a CPU with native bfloat16 matmuls)
+                                      # TF32 for the rest; also on a CPU with native bfloat16 matmuls);
+                                      # 'auto': bfloat16 where the device has native bfloat16, else float32
 
     def __post_init__(self):
         _check(isinstance(self.phases, tuple) and len(self.phases) >= 1
@@ -279,15 +280,19 @@ def _cpu_noisy() -> PaDConfig:
 
 
 def _lecture_play() -> PaDConfig:
-    """A play model a learner trains in one sitting (about 40 minutes on two cores): the play
-    architecture, one cosine decay over 9K updates at 1e-3 -> 1e-4, then 6,000 final steps of g on
-    encoded and refined latents (g is the cheapest part to train and the one a short run leaves
-    furthest behind). Trained on 400 play episodes (``data/README.md``). ``data/experiments.md``
-    ("Fewer planner updates, more steps of g", "The EMA lever") has the runs that chose it over 12K
-    updates with 3,000 steps of g (45-54 minutes) and over an EMA of the weights."""
+    """A play model a learner trains in one sitting (31-34 minutes on two cores with native
+    bfloat16): the play architecture, a cosine decay over 9K updates at 1e-3 -> 1e-4 then 3K at
+    2e-4 -> 2e-5 with the first planned latent weighted 24x (the recipe's last phase), an EMA of the
+    weights (decay 0.999) that plans, 3,000 final steps of g on encoded and refined latents (g is the
+    cheapest part to train and the one a short run leaves furthest behind), and bfloat16 autocast
+    where the CPU has it (float32 elsewhere: the same schedule, slower). Trained on 400 play
+    episodes (``data/README.md``); ``data/experiments.md`` ("The 12K schedule under bfloat16") has
+    the runs that chose it over 9K float32 updates with 6,000 steps of g."""
     play = _cpu_play()
+    phases = (Phase(9_000, 1e-3, 1e-4), Phase(3_000, 2e-4, 2e-5, first_weight=24.0))
     return replace(play, name="lecture-play",
-                   train=replace(play.train, phases=(Phase(9_000, 1e-3, 1e-4),), idm_final_steps=6000))
+                   train=replace(play.train, phases=phases, idm_final_steps=3000, ema_decay=0.999,
+                                 precision="auto"))
 
 
 def _tiny() -> PaDConfig:

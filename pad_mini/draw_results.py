@@ -125,7 +125,9 @@ def plot_success_against_time(curves: dict, axes=None):
     every = FuncFormatter(lambda x, _: f"{x:,.0f}" if x > 0 and round(x / 10 ** math.floor(math.log10(x))) in (1, 2, 3, 5) else "")
     axes[1].xaxis.set_major_formatter(every)
     axes[1].xaxis.set_minor_formatter(every)          # 1, 2, 3, 5 per decade: labels that do not overlap
-    axes[0].legend(loc="upper left")
+    handles, labels = axes[0].get_legend_handles_labels()
+    axes[0].figure.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=2,
+                          frameon=False)                  # beneath both panels: it hides no curve
     for ax in axes:
         ax.grid(alpha=0.3)
     return axes

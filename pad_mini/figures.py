@@ -34,10 +34,12 @@ from .layout import TASK_IDS
 
 # Success against training time (README, notebooks 06, 07): method -> the stem of its curve files,
 # data/results/STEM-seedN-curveset.json, all on the same 400-episode play split and machine.
-LEARNING = {"PaD (lecture-play: 9K updates, 6,000 steps of g)": "lecture-play-9k-g6000-raw",
-            "PaD (12K updates, 3,000 steps of g)": "lecture-play-12k-g3000",
+LEARNING = {"PaD (lecture-play: 12K updates in bfloat16, 3,000 steps of g)": "lecture-play-12k-bf16",
+            "PaD (the same in float32)": "lecture-play-12k-g3000",
+            "PaD (9K updates, 6,000 steps of g)": "lecture-play-9k-g6000-raw",
             "PaD (12K updates, 1,000 steps of g; beside other work)": "lecture-play-g1000",
-            "GCIQL": "gciql-400ep-play", "GCBC": "gcbc-400ep-play"}
+            "GCIQL": "gciql-400ep-play", "GCBC (near goals)": "gcbc-400ep-play",
+            "GCBC (OGBench's goals)": "gcbc-ogbench-goals-400ep-play"}
 
 
 def _result(data: Path, kind: str) -> dict | None:

@@ -87,8 +87,9 @@ def loss_stats(model: PaD, out: PadLoss) -> dict:
 
 
 def idm_loss(idm: InverseDynamics, z_past, z_clean, actions):
-    """Sec. 4.5: MSE of g(z_t, z_{t+1}) against the s recorded actions, on detached latents."""
-    z = torch.cat([z_past[:, -1:], z_clean], dim=1).detach()            # (B, H+1, D): current, future
+    """Sec. 4.5: MSE of g(z_t, z_{t+1}) against the s recorded actions, on detached latents (in
+    float32: a bfloat16-autocast training forward hands them over in bfloat16)."""
+    z = torch.cat([z_past[:, -1:], z_clean], dim=1).detach().float()    # (B, H+1, D): current, future
     return F.mse_loss(idm(z[:, :-1], z[:, 1:]), actions)                # (B, H, s, A)
 
 

@@ -50,9 +50,22 @@ def ema_update(ema: torch.optim.swa_utils.AveragedModel, module: torch.nn.Module
     ema.n_averaged += 1
 
 
+def resolve_precision(precision: str, device: torch.device) -> str:
+    """``TrainConfig.precision`` as this device runs it: 'auto' is 'bfloat16' where bfloat16 matmuls
+    are native (a CUDA device that supports them, a CPU with AVX512-BF16 or AMX), else 'float32'."""
+    if precision != "auto":
+        return precision
+    from .planner import cpu_has_bf16
+
+    native = torch.cuda.is_bf16_supported() if device.type == "cuda" else cpu_has_bf16()
+    return "bfloat16" if native else "float32"
+
+
 def precision_context(precision: str, device: torch.device):
-    """The autocast context a training forward runs in: bfloat16 (``TrainConfig.precision``), else none.
-    TF32 matmuls ('tf32', and 'bfloat16' for what autocast leaves in float32) are set process-wide."""
+    """The autocast context a training forward runs in: bfloat16 (``TrainConfig.precision``, or
+    'auto' where native), else none. TF32 matmuls ('tf32', and 'bfloat16' for what autocast leaves
+    in float32) are set process-wide."""
+    precision = resolve_precision(precision, device)
     if precision != "float32" and device.type == "cuda":
         torch.backends.cuda.matmul.allow_tf32 = torch.backends.cudnn.allow_tf32 = True
     if precision == "tf32" and device.type != "cuda":

@@ -24,7 +24,7 @@ from .loss import encode_windows, idm_loss, idm_refined_loss, loss_stats, pad_lo
 from .model import PaD, InverseDynamics
 from .normalize import Normalizer
 from .relabel import WindowSampler
-from .optim import ema_of, ema_update, make_optimizers, precision_context
+from .optim import ema_of, ema_update, make_optimizers, precision_context, resolve_precision
 from .runfiles import RunLock, run_files, snapshot_dir
 from .seeding import derive_seed, rng_bytes, rng_state
 
@@ -55,6 +55,7 @@ class Trainer:
                              f"give --batch-size a multiple of {world.size}")
         self.batch = tc.batch_size // world.size                       # this rank's share of the batch
         self.autocast = precision_context(tc.precision, self.device)
+        self.precision = resolve_precision(tc.precision, self.device)  # what this run's updates ran in
         self.snapshot_every = snapshot_every
         self.dataset_path = str(dataset_path)
         ds = data_mod.load(dataset_path)
@@ -87,7 +88,8 @@ class Trainer:
         return {"format": FORMAT, "config": self.cfg.to_dict(), **self.planning_weights(),
                 "normalizer": self.norm.state_dict(), "step": self.step, "idm_step": self.idm_step,
                 "seed": self.seed, "wall_time_s": self.wall, "dataset": self.dataset_path,
-                "dataset_fingerprint": self.dataset_fingerprint, "num_parameters": self.model.num_parameters()}
+                "dataset_fingerprint": self.dataset_fingerprint, "num_parameters": self.model.num_parameters(),
+                "precision": self.precision}
 
     def state(self) -> dict:
         """``model`` and ``idm`` hold the planning weights (what ``load_models`` reads); with an EMA,
@@ -183,6 +185,9 @@ class Trainer:
         except (RuntimeError, TypeError, KeyError, IndexError) as e:
             raise ValueError(f"{path} cannot be resumed by this run: {type(e).__name__}: "
                              f"{str(e).splitlines()[0] if str(e) else e!r}") from None
+        if ck.get("precision", self.precision) != self.precision:
+            warnings.warn(f"{path} trained in {ck['precision']} so far; this machine continues it in "
+                          f"{self.precision} (precision 'auto')", stacklevel=2)
         self.norm = Normalizer.from_state_dict(ck["normalizer"]).to(self.device)
         self.step, self.idm_step, self.wall = ck["step"], ck["idm_step"], ck["wall_time_s"]
         if self.world.main and self.log_path.exists():  # keep only what the checkpoint has seen: no duplicates
@@ -208,7 +213,8 @@ class Trainer:
                                      self.step + 1)
         if with_stats:
             self.check_finite()
-            stats = loss_stats(self.model, out)
+            with self.autocast():                                         # its latents are in that precision
+                stats = loss_stats(self.model, out)
         else:
             stats = {f"loss_step{t + 1}": l.detach() for t, l in enumerate(out.per_step)}  # read only if logged
         self.opt.zero_grad(set_to_none=True)

@@ -53,7 +53,8 @@ def main(argv=None) -> int:
                     help="cpu, cuda or cuda:N (default: CUDA when present); under torchrun cuda is each "
                          "process's GPU, cuda:LOCAL_RANK")
     ap.add_argument("--precision", default=None, choices=PRECISIONS,
-                    help="float32 (default); on CUDA tf32 (TF32 matmuls) or bfloat16 (autocast)")
+                    help="default: the preset's (float32; lecture-play: auto). tf32: CUDA's TF32 matmuls; bfloat16: "
+                         "autocast (CUDA, or a CPU with native bfloat16); auto: bfloat16 where native, else float32")
     args = ap.parse_args(argv)
     world = dist_mod.World()
     try:

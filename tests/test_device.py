@@ -11,6 +11,7 @@ import torch
 from pad_mini.agent import load_batch_agent
 from pad_mini.config import preset, one_phase
 from pad_mini.data import save_npz
+from pad_mini.planner import cpu_has_bf16
 from pad_mini.train import train
 
 # Recorded before the device work: tiny preset, seed 0, 6 updates (EMA 0.9), 2 steps of g on
@@ -162,6 +163,38 @@ def test_bfloat16_second_order_gradients_match_float32():
     assert all(g32[k].norm() > 0 for k in energy)                       # second order reaches E
     assert rel(list(g32)) < 0.02 and rel(energy) < 0.05
     assert max(rel([k]) for k in g32 if g32[k].norm() > 0) < 0.10
+
+
+@pytest.mark.skipif(not cpu_has_bf16(), reason="needs a CPU with native bfloat16 matmuls")
+def test_a_bfloat16_run_trains_g_beside_and_after_in_float32(synthetic_dataset, tmp_path):
+    """The whole loop under bfloat16 autocast: the planner's update, g's step beside it on the
+    (bfloat16) latents it hands over, and g's final steps; g's weights stay float32."""
+    cfg = short_cfg()
+    cfg = replace(cfg, train=replace(cfg.train, precision="bfloat16", idm_final_steps=3, ema_decay=0.9))
+    tr = train(cfg, synthetic_dataset, tmp_path / "b.pt", progress=False, device="cpu")
+    assert tr.step == 6 and tr.idm_step == 3
+    assert all(p.dtype == torch.float32 and torch.isfinite(p).all() for p in tr.idm.parameters())
+    rows = [json.loads(line) for line in (tmp_path / "b.log.jsonl").read_text().splitlines()]
+    assert all(np.isfinite(r[k]) for r in rows for k in ("loss", "idm_loss") if k in r)
+
+
+def test_auto_precision_is_bfloat16_only_where_native_and_a_checkpoint_says_which(synthetic_dataset, tmp_path,
+                                                                                  monkeypatch):
+    """'auto' (the lecture preset's) trains in float32 on a CPU without native bfloat16, so a laptop
+    runs it; the checkpoint records the precision its updates ran in, and resuming elsewhere warns."""
+    import pad_mini.planner
+    from pad_mini.checkpoint import load_raw
+
+    cfg = short_cfg()
+    cfg = replace(cfg, train=replace(cfg.train, precision="auto"))
+    out = tmp_path / "a.pt"
+    monkeypatch.setattr(pad_mini.planner, "cpu_has_bf16", lambda: False)
+    tr = train(cfg, synthetic_dataset, out, progress=False, device="cpu", stop_at=3)
+    assert tr.precision == "float32" and load_raw(out)["precision"] == "float32"
+    monkeypatch.setattr(pad_mini.planner, "cpu_has_bf16", lambda: True)
+    with pytest.warns(UserWarning, match="trained in float32 so far; this machine continues it in bfloat16"):
+        tr = train(cfg, synthetic_dataset, out, progress=False, device="cpu", resume=True)
+    assert tr.step == 6 and load_raw(out)["precision"] == "bfloat16"
 
 
 def test_precision_is_a_setting_checked_before_any_work(synthetic_dataset, tmp_path, capsys):

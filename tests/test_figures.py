@@ -47,7 +47,7 @@ def test_curves_average_seeds_over_the_points_they_share_keep_the_finished_run_a
 
 def test_make_figures_draws_success_against_time_from_curve_files(tmp_path):
     (tmp_path / "results").mkdir()
-    for stem in ("lecture-play-9k-g6000-raw", "gciql-400ep-play"):
+    for stem in ("lecture-play-12k-bf16", "gciql-400ep-play"):
         _curve_file(tmp_path / "results" / f"{stem}-seed0-curveset.json",
                     [("step0000100.pt", 100, 1.0, 0.2), ("step0000200.pt", 200, 2.0, 0.5)])
     out = tmp_path / "figures"

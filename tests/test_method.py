@@ -117,7 +117,7 @@ def test_the_schedule_is_phases_only():
     with pytest.raises(ValueError, match="non-empty tuple of Phase"):
         TrainConfig(phases=())
     lecture = preset("lecture-play").train
-    assert lecture.ema_decay == 0.0 and lecture.steps == 9_000 and lecture.idm_final_steps == 6_000
+    assert (lecture.ema_decay, lecture.steps, lecture.idm_final_steps, lecture.precision) == (0.999, 12_000, 3_000, "auto")
 
 
 def test_the_paper_preset_is_appendix_b_where_it_is_explicit():

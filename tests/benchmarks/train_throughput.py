@@ -1,6 +1,7 @@
 """Benchmark the PaD training step (Alg. 1, second order) per preset (not a test).
 
     .venv/bin/python tests/benchmarks/train_throughput.py [--presets cpu-play cpu-noisy] [--reps 5] [--profile]
+    .venv/bin/python tests/benchmarks/train_throughput.py --presets lecture-play --bf16 --trainer data/datasets/400ep/cube-single-play-v0.npz
 
 For each preset, in one run (so the ratios hold on a shared machine):
 - the old path (every Transformer block over every token) against the new (the last block computes
@@ -12,6 +13,9 @@ For each preset, in one run (so the ratios hold on a shared machine):
   measured in the same run, one thread;
 - with ``--bf16``: the same step under bfloat16 autocast (``TrainConfig.precision``), two threads,
   against float32 on two threads (where the CPU has native bfloat16 matmuls);
+- with ``--trainer DATASET``: the whole update as a run takes it (``Trainer.train_step``: drawing the
+  windows from DATASET, Alg. 1, g's step beside it, the EMA where the preset keeps one), float32
+  against bfloat16 autocast, two threads, updates per second;
 - with ``--profile``: torch.profiler's table of one step, sorted by self CPU time (where the double
   backward's time goes).
 """
@@ -137,11 +141,25 @@ def two_process_seconds(name: str, B: int, reps: int) -> float:
     return q.get()
 
 
+def trainer_updates_per_s(cfg, dataset, precision: str, reps: int) -> float:
+    """Updates per second of ``Trainer.train_step`` (not logging steps), after 5 warm-up updates."""
+    import tempfile
+    from dataclasses import replace
+
+    from pad_mini.train import Trainer
+
+    with tempfile.TemporaryDirectory() as d:
+        tr = Trainer(replace(cfg, train=replace(cfg.train, precision=precision)), dataset, f"{d}/t.pt", device="cpu")
+        return 1 / timeit(lambda: [tr.train_step() for _ in range(5)], reps) * 5
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--presets", nargs="+", default=["cpu-play", "cpu-noisy"])
     ap.add_argument("--reps", type=int, default=5)
     ap.add_argument("--bf16", action="store_true", help="also time the step under bfloat16 autocast, two threads")
+    ap.add_argument("--trainer", default=None, metavar="DATASET",
+                    help="also time the whole update (Trainer.train_step) on DATASET, float32 and bfloat16")
     ap.add_argument("--profile", action="store_true", help="print torch.profiler's table of one step")
     a = ap.parse_args()
     peak = matmul_peak()
@@ -169,6 +187,12 @@ def main():
             torch.set_num_threads(1)
             print(f"{name:8s} two threads: float32 {B / t32:6.1f} samples/s, bfloat16 autocast {B / t16:6.1f} "
                   f"({t32 / t16:.2f}x; native bfloat16 matmuls: {cpu_has_bf16()})")
+        if a.trainer:
+            torch.set_num_threads(2)
+            u32, u16 = (trainer_updates_per_s(cfg, a.trainer, p, a.reps) for p in ("float32", "bfloat16"))
+            torch.set_num_threads(1)
+            print(f"{name:8s} whole update (windows, Alg. 1, g, EMA {cfg.train.ema_decay}), two threads: "
+                  f"float32 {u32:.2f} updates/s, bfloat16 autocast {u16:.2f} ({u16 / u32:.2f}x)")
         if a.profile:
             from torch.profiler import ProfilerActivity, profile
 
