@@ -6,7 +6,6 @@ import os
 from pathlib import Path
 
 
-
 def snapshot_dir(out) -> Path:
     """Where a run keeps the weights it had every few updates: ``NAME.snapshots/`` beside ``NAME.pt``
     (PaD's and the baselines' runs alike; ``pad_mini.curve`` reads them)."""

@@ -54,8 +54,8 @@ class Trainer:
             raise ValueError(f"batch size {tc.batch_size} does not split over {world.size} processes: "
                              f"give --batch-size a multiple of {world.size}")
         self.batch = tc.batch_size // world.size                       # this rank's share of the batch
-        self.autocast = precision_context(tc.precision, self.device)
         self.precision = resolve_precision(tc.precision, self.device)  # what this run's updates ran in
+        self.autocast = precision_context(self.precision, self.device)
         self.snapshot_every = snapshot_every
         self.dataset_path = str(dataset_path)
         ds = data_mod.load(dataset_path)
